@@ -1,0 +1,2 @@
+#![forbid(unsafe_code)]
+//! fvr-cli: loading, writing and reporting around fvr-core.

@@ -1,0 +1,1 @@
+//! fvr-simd: the stages of fvr-core with SIMD and threads.

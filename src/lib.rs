@@ -1,0 +1,1 @@
+//! Workspace root: owns the integration tests in `tests/` and the criterion benchmarks in `benches/`.
