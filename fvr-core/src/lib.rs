@@ -1,3 +1,38 @@
 #![no_std]
 #![forbid(unsafe_code)]
-//! fvr-core: Fourier volume rendering on caller-owned buffers.
+#![warn(missing_docs)]
+// Numerical loops index several arrays by the same tap or axis; iterators would hide that.
+#![allow(clippy::needless_range_loop)]
+//! fvr-core: Fourier volume rendering with colour composition, on caller-owned buffers.
+//!
+//! The data flow, one module per stage:
+//!
+//! ```text
+//! volume --prepare--> Spectrum --slice(Camera)--> slice grid --image--> W x H image
+//! ```
+//!
+//! - [`plan`]: tolerance -> padding, kernel width and shape, error estimate, buffer sizes;
+//! - [`prepare`]: deapodize, pad, 3D FFT, keep the Hermitian half ([`spectrum`]);
+//! - [`slice`]: gridding interpolation of the central slice;
+//! - [`image`]: half-pixel phase, Nyquist symmetrisation, inverse 2D FFT, crop, box term.
+//!
+//! No allocation, no panics on bad input: every entry point returns [`Error`].
+
+pub mod camera;
+pub mod error;
+pub mod fft;
+pub mod image;
+pub mod kernel;
+pub mod plan;
+pub mod prepare;
+pub mod render;
+pub mod slice;
+pub mod spectrum;
+
+pub use camera::{Camera, ImageSize, View};
+pub use error::Error;
+pub use kernel::{KernelFamily, KernelShape};
+pub use plan::{ErrorEstimate, KernelChoice, Memory, Plan, PlanRequest};
+pub use prepare::{prepare, Background};
+pub use render::render;
+pub use spectrum::Spectrum;

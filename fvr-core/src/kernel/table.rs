@@ -1,0 +1,287 @@
+//! The kernel as a table of per-tap polynomials: what the slice loop evaluates.
+//!
+//! For a point at grid position `p`, the taps are `j = j0 + t`, `t = 0..w`, with
+//! `j0 = ceil(p - w/2)`; the fractional offset `u = j0 - (p - w/2)` lies in [0, 1) and tap `t`
+//! has weight `phi(w/2 - t - u)`. Each tap's weight is stored as a polynomial in `v = 2u - 1`
+//! (a Chebyshev interpolant converted to monomials), so all `w` weights of an axis come from
+//! one Horner loop that vectorises across taps, as in FINUFFT's piecewise-polynomial kernels.
+
+use super::{Evaluator, KernelShape};
+use crate::error::Error;
+
+/// Widest kernel supported (taps per axis).
+pub const MAX_WIDTH: usize = 16;
+/// Highest polynomial degree per tap.
+pub const MAX_DEGREE: usize = 20;
+/// Gauss-Legendre nodes per unit interval for the kernel's Fourier transform.
+const QUAD_NODES: usize = 16;
+
+/// A kernel of width `w` as `w` polynomials of degree `degree` in the offset.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KernelTable {
+    width: usize,
+    degree: usize,
+    /// `coeffs[p][t]`: coefficient of `v^p` for tap `t`.
+    coeffs: [[f32; MAX_WIDTH]; MAX_DEGREE + 1],
+}
+
+impl KernelTable {
+    /// Fits `shape` with polynomials of the given degree (Chebyshev interpolation in f64).
+    pub fn fit(shape: &KernelShape, degree: usize) -> Result<KernelTable, Error> {
+        let w = shape.width;
+        if w == 0 || w > MAX_WIDTH || degree > MAX_DEGREE {
+            return Err(Error::InvalidKernel);
+        }
+        let eval = Evaluator::new(shape).ok_or(Error::InvalidKernel)?;
+        let mut coeffs = [[0.0f32; MAX_WIDTH]; MAX_DEGREE + 1];
+        let n = degree + 1;
+        for t in 0..w {
+            // Chebyshev coefficients from values at the Chebyshev points of the first kind.
+            let mut cheb = [0.0f64; MAX_DEGREE + 1];
+            for j in 0..n {
+                let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
+                let v = libm::cos(theta);
+                let f = eval.value(tap_argument(w, t, 0.5 * (v + 1.0)));
+                for (m, c) in cheb.iter_mut().enumerate().take(n) {
+                    *c += f * libm::cos(m as f64 * theta);
+                }
+            }
+            for (m, c) in cheb.iter_mut().enumerate().take(n) {
+                *c *= if m == 0 { 1.0 } else { 2.0 } / n as f64;
+            }
+            let mono = chebyshev_to_monomial(&cheb, degree);
+            for p in 0..n {
+                coeffs[p][t] = mono[p] as f32;
+            }
+        }
+        Ok(KernelTable {
+            width: w,
+            degree,
+            coeffs,
+        })
+    }
+
+    /// Fits `shape` with the lowest degree whose worst error (f32 coefficients included) is at
+    /// most `target`, or the highest degree when none is. Returns the table and its fit error.
+    pub fn fit_to(shape: &KernelShape, target: f64) -> Result<(KernelTable, f64), Error> {
+        let first = if shape.family.is_classic() { 0 } else { 2 };
+        let mut best = None;
+        for degree in first..=MAX_DEGREE {
+            let table = KernelTable::fit(shape, degree)?;
+            let err = table.fit_error(shape)?;
+            if err <= target {
+                return Ok((table, err));
+            }
+            if best.is_none_or(|(_, e)| err < e) {
+                best = Some((table, err));
+            }
+        }
+        best.ok_or(Error::InvalidKernel)
+    }
+
+    /// Worst absolute difference between the table and the exact kernel over a fine grid.
+    pub fn fit_error(&self, shape: &KernelShape) -> Result<f64, Error> {
+        let eval = Evaluator::new(shape).ok_or(Error::InvalidKernel)?;
+        let mut worst = 0.0f64;
+        let samples = 64;
+        for t in 0..self.width {
+            for i in 0..=samples {
+                let u = i as f64 / samples as f64;
+                let exact = eval.value(tap_argument(self.width, t, u));
+                worst = worst.max(libm::fabs(self.value(t, u) - exact));
+            }
+        }
+        Ok(worst)
+    }
+
+    /// Taps per axis.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Polynomial degree per tap.
+    pub fn degree(&self) -> usize {
+        self.degree
+    }
+
+    /// The weights of all taps for offset `u` in [0, 1], in f32 (the slice loop's evaluation).
+    #[inline]
+    pub fn weights(&self, u: f32, out: &mut [f32; MAX_WIDTH]) {
+        let v = 2.0 * u - 1.0;
+        *out = self.coeffs[self.degree];
+        for p in (0..self.degree).rev() {
+            let c = &self.coeffs[p];
+            for t in 0..MAX_WIDTH {
+                out[t] = out[t] * v + c[t];
+            }
+        }
+    }
+
+    /// The weight of tap `t` at offset `u`, in f64 from the stored f32 coefficients.
+    pub fn value(&self, t: usize, u: f64) -> f64 {
+        if t >= self.width {
+            return 0.0;
+        }
+        let v = 2.0 * u - 1.0;
+        let mut acc = self.coeffs[self.degree][t] as f64;
+        for p in (0..self.degree).rev() {
+            acc = acc * v + self.coeffs[p][t] as f64;
+        }
+        acc
+    }
+
+    /// A quadrature for the Fourier transform of the table kernel.
+    pub fn transform(&self) -> KernelTransform {
+        let mut nodes = [0.0f64; QUAD_NODES];
+        let mut weights = [0.0f64; QUAD_NODES];
+        // QUAD_NODES is within the rule's range and the slices are that long.
+        let _ = super::quadrature::gauss_legendre(QUAD_NODES, &mut nodes, &mut weights);
+        let mut out = KernelTransform {
+            s: [0.0; MAX_WIDTH * QUAD_NODES],
+            wv: [0.0; MAX_WIDTH * QUAD_NODES],
+            count: 0,
+        };
+        for t in 0..self.width {
+            for q in 0..QUAD_NODES {
+                let u = 0.5 * (nodes[q] + 1.0);
+                let i = out.count;
+                out.s[i] = tap_argument(self.width, t, u);
+                out.wv[i] = 0.5 * weights[q] * self.value(t, u);
+                out.count += 1;
+            }
+        }
+        out
+    }
+}
+
+/// The argument `s = w/2 - t - u` of tap `t` at offset `u`.
+#[inline]
+pub(crate) fn tap_argument(width: usize, t: usize, u: f64) -> f64 {
+    width as f64 * 0.5 - t as f64 - u
+}
+
+/// `phi_hat(xi) = integral phi(s) exp(-2 pi i xi s) ds` of a table kernel, by Gauss-Legendre
+/// quadrature on each tap's unit interval (exact for its polynomials up to the cosine).
+#[derive(Clone, Copy, Debug)]
+pub struct KernelTransform {
+    s: [f64; MAX_WIDTH * QUAD_NODES],
+    wv: [f64; MAX_WIDTH * QUAD_NODES],
+    count: usize,
+}
+
+impl KernelTransform {
+    /// phi_hat at frequency `xi` (cycles per grid cell); real because phi is even.
+    pub fn at(&self, xi: f64) -> f64 {
+        let w = 2.0 * core::f64::consts::PI * xi;
+        self.s[..self.count]
+            .iter()
+            .zip(&self.wv[..self.count])
+            .map(|(s, wv)| wv * libm::cos(w * s))
+            .sum()
+    }
+}
+
+/// Converts Chebyshev coefficients `c[0..=degree]` to monomial coefficients.
+fn chebyshev_to_monomial(c: &[f64; MAX_DEGREE + 1], degree: usize) -> [f64; MAX_DEGREE + 1] {
+    let mut out = [0.0f64; MAX_DEGREE + 1];
+    // t_prev = T_{m-1}, t_cur = T_m as monomial coefficient arrays.
+    let mut t_prev = [0.0f64; MAX_DEGREE + 1];
+    let mut t_cur = [0.0f64; MAX_DEGREE + 1];
+    t_prev[0] = 1.0;
+    out[0] += c[0];
+    if degree == 0 {
+        return out;
+    }
+    t_cur[1] = 1.0;
+    for p in 0..=degree {
+        out[p] += c[1] * t_cur[p];
+    }
+    for m in 2..=degree {
+        let mut next = [0.0f64; MAX_DEGREE + 1];
+        for p in 0..=degree {
+            let up = if p > 0 { 2.0 * t_cur[p - 1] } else { 0.0 };
+            next[p] = up - t_prev[p];
+        }
+        for p in 0..=degree {
+            out[p] += c[m] * next[p];
+        }
+        t_prev = t_cur;
+        t_cur = next;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::KernelFamily;
+    use super::*;
+
+    fn es(w: usize) -> KernelShape {
+        KernelShape {
+            family: KernelFamily::ExpSemicircle,
+            width: w,
+            beta: 2.3 * w as f64,
+        }
+    }
+
+    #[test]
+    fn classic_kernels_are_exact() {
+        let tent = KernelShape {
+            family: KernelFamily::Trilinear,
+            width: 2,
+            beta: 0.0,
+        };
+        let (t, err) = KernelTable::fit_to(&tent, 1e-7).unwrap();
+        assert!(err < 1e-7 && t.degree() == 1);
+        let mut w = [0.0; MAX_WIDTH];
+        t.weights(0.25, &mut w);
+        assert!((w[0] - 0.25).abs() < 1e-7 && (w[1] - 0.75).abs() < 1e-7);
+    }
+
+    #[test]
+    fn es_table_matches_kernel() {
+        // The fit is limited by the square-root edge of the ES kernel (amplitude ~e^-beta) and,
+        // for wide kernels, by f32 coefficients.
+        for width in [4, 7, 10] {
+            let shape = es(width);
+            let (t, err) = KernelTable::fit_to(&shape, 1e-9).unwrap();
+            let bound = (0.5 * libm::exp(-shape.beta)).max(5e-8);
+            assert!(err < bound, "w={width} err={err}");
+            let ev = Evaluator::new(&shape).unwrap();
+            let mut w = [0.0; MAX_WIDTH];
+            t.weights(0.3, &mut w);
+            for (tap, wt) in w.iter().enumerate().take(width) {
+                let exact = ev.value(tap_argument(width, tap, 0.3f32 as f64));
+                assert!((*wt as f64 - exact).abs() < 1e-6, "w={width} tap={tap}");
+            }
+        }
+    }
+
+    #[test]
+    fn transform_of_tent_is_sinc_squared() {
+        let tent = KernelShape {
+            family: KernelFamily::Trilinear,
+            width: 2,
+            beta: 0.0,
+        };
+        let t = KernelTable::fit(&tent, 1).unwrap().transform();
+        for xi in [0.0, 0.1, 0.37] {
+            let x: f64 = core::f64::consts::PI * xi;
+            let exact = if xi == 0.0 {
+                1.0
+            } else {
+                (libm::sin(x) / x).powi(2)
+            };
+            assert!((t.at(xi) - exact).abs() < 1e-6, "xi={xi}");
+        }
+    }
+
+    #[test]
+    fn bad_shapes_are_errors() {
+        assert_eq!(KernelTable::fit(&es(0), 4), Err(Error::InvalidKernel));
+        assert_eq!(KernelTable::fit(&es(17), 4), Err(Error::InvalidKernel));
+        let mut bad = es(4);
+        bad.beta = f64::NAN;
+        assert_eq!(KernelTable::fit(&bad, 4), Err(Error::InvalidKernel));
+    }
+}
