@@ -1,0 +1,2 @@
+pub mod pswf;
+pub mod quadrature;
