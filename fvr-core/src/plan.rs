@@ -341,10 +341,21 @@ fn search(
         }
         KernelFamily::ExpSemicircle | KernelFamily::Prolate => {}
     }
+    // Widths whose default shape misses eps by far are skipped untuned; the first width within
+    // reach is tuned, and the search stops at the first tuned plan that meets eps.
     let mut best: Option<Plan> = None;
     for width in 2..=MAX_WIDTH {
         let beta0 = default_beta(width, sigma);
-        let plan = tune_beta(family, width, beta0, candidate)?;
+        let first = candidate(KernelShape {
+            family,
+            width,
+            beta: beta0,
+        })?;
+        let plan = if first.estimate.total() <= 4.0 * eps || width == MAX_WIDTH {
+            tune_beta(family, width, beta0, candidate)?
+        } else {
+            first
+        };
         let done = plan.estimate.total() <= eps;
         if best.is_none_or(|b| better(&plan, &b, eps)) {
             best = Some(plan);
@@ -401,31 +412,45 @@ fn tune_beta(
 const U_SAMPLES: usize = 16;
 const X_SAMPLES: usize = 24;
 
-/// The kernel part of the error estimate. Views with a frequency component fixed at a grid
-/// point (axis-aligned views) see one axis at a single offset, so one axis counts with its
-/// worst offset and all three with their RMS over offsets.
+/// The kernel part of the error estimate, the worse of two kinds of view:
+/// - oblique views see every axis at offsets spread over the cell: the axes' mean (bias) errors
+///   add coherently and their fluctuations in quadrature, `(sum |mu_d|)^2 + sum var_d`;
+/// - axis-aligned views (and views in a coordinate plane) sample some axes at one offset for
+///   the whole slice (a grid-aligned frequency, or a slice grid commensurate with the padded
+///   grid), so those errors add coherently, `sum_d |e_d(u_aligned)|`.
 fn kernel_error(table: &KernelTable, deapodize: bool, dims: [usize; 3], grid: [usize; 3]) -> f64 {
     let transform = table.transform();
-    let mut rms_sq = 0.0;
-    let mut worst_sq = 0.0f64;
+    let mut errors = [AxisError::default(); 3];
     for d in 0..3 {
-        let e = axis_error(table, &transform, deapodize, dims[d], grid[d]);
-        rms_sq += e.rms * e.rms;
-        worst_sq = worst_sq.max(e.max * e.max);
+        // Axes of equal length and grid (a cubic volume) share one measurement.
+        errors[d] = match (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
+            Some(same) => errors[same],
+            None => axis_error(table, &transform, deapodize, dims[d], grid[d]),
+        };
     }
-    libm::sqrt(rms_sq + worst_sq)
+    let bias: f64 = errors.iter().map(|e| e.mean).sum();
+    let var: f64 = errors
+        .iter()
+        .map(|e| (e.rms * e.rms - e.mean * e.mean).max(0.0))
+        .sum();
+    let oblique = libm::sqrt(bias * bias + var);
+    let aligned: f64 = errors.iter().map(|e| e.aligned).sum();
+    oblique.max(aligned)
 }
 
-/// The 1D gridding error of one axis at its worst position.
-#[derive(Clone, Copy, Debug)]
+/// The 1D gridding error of one axis, each figure at its worst position.
+#[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct AxisError {
-    /// RMS over offsets u.
+    /// Magnitude of the mean over offsets u in the cell.
+    pub mean: f64,
+    /// RMS over offsets u in the cell.
     pub rms: f64,
-    /// Maximum over offsets u.
-    pub max: f64,
+    /// At the offset of a grid-aligned frequency (0 for even widths, 1/2 for odd).
+    pub aligned: f64,
 }
 
-/// The relative error of the 1D gridding identity over offsets, at the worst position.
+/// The relative error `e(u, x)` of the 1D gridding identity, summarised over offsets, at the
+/// worst position.
 pub(crate) fn axis_error(
     table: &KernelTable,
     transform: &KernelTransform,
@@ -435,7 +460,8 @@ pub(crate) fn axis_error(
 ) -> AxisError {
     let w = table.width();
     let half = (n as f64 - 1.0) * 0.5;
-    let mut out = AxisError { rms: 0.0, max: 0.0 };
+    let aligned_u = if w.is_multiple_of(2) { 0.0 } else { 0.5 };
+    let mut out = AxisError::default();
     let positions = if n == 1 { 1 } else { X_SAMPLES + 1 };
     for ix in 0..positions {
         let x = if n == 1 {
@@ -445,23 +471,25 @@ pub(crate) fn axis_error(
         };
         let xi = x / m as f64;
         let corr = if deapodize { transform.at(xi) } else { 1.0 };
-        let mut sum_sq = 0.0;
-        // u = 0 (a grid-aligned frequency) and U_SAMPLES points inside the cell.
-        for iu in 0..=U_SAMPLES {
-            let u = iu as f64 / U_SAMPLES as f64;
+        let error_at = |u: f64| {
             let mut acc = Complex64::new(0.0, 0.0);
             for t in 0..w {
                 let s = crate::kernel::table::tap_argument(w, t, u);
                 let (sn, cs) = libm::sincos(2.0 * core::f64::consts::PI * s * xi);
                 acc += Complex64::new(cs, sn) * table.value(t, u);
             }
-            let e = (acc / corr - 1.0).norm();
-            out.max = out.max.max(e);
-            if iu < U_SAMPLES {
-                sum_sq += e * e;
-            }
+            acc / corr - 1.0
+        };
+        let mut sum = Complex64::new(0.0, 0.0);
+        let mut sum_sq = 0.0;
+        for iu in 0..U_SAMPLES {
+            let e = error_at((iu as f64 + 0.5) / U_SAMPLES as f64);
+            sum += e;
+            sum_sq += e.norm_sqr();
         }
+        out.mean = out.mean.max((sum / U_SAMPLES as f64).norm());
         out.rms = out.rms.max(libm::sqrt(sum_sq / U_SAMPLES as f64));
+        out.aligned = out.aligned.max(error_at(aligned_u).norm());
     }
     out
 }

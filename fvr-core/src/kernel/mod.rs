@@ -56,7 +56,9 @@ pub struct KernelShape {
     pub beta: f64,
 }
 
-/// A kernel ready for evaluation in f64 at plan time.
+/// A kernel ready for evaluation in f64 at plan time. The PSWF variant carries its Legendre
+/// coefficients inline (no allocator); it lives only on the planner's stack.
+#[allow(clippy::large_enum_variant)]
 pub(crate) enum Evaluator {
     Es { half: f64, beta: f64 },
     Pswf { half: f64, psi: pswf::Pswf0 },
