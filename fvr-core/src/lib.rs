@@ -24,6 +24,7 @@ pub mod fft;
 pub mod image;
 pub mod kernel;
 pub mod plan;
+pub mod phantom;
 pub mod prepare;
 pub mod render;
 pub mod slice;
