@@ -17,7 +17,11 @@ const SIZES: [usize; 3] = [32, 64, 128];
 const TOLERANCES: [f64; 3] = [1e-2, 1e-3, 1e-6];
 
 fn rel_l2(a: &[f32], b: &[f32]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (*x as f64 - *y as f64).powi(2)).sum();
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (*x as f64 - *y as f64).powi(2))
+        .sum();
     let den: f64 = b.iter().map(|y| (*y as f64).powi(2)).sum();
     (num / den).sqrt()
 }
@@ -48,12 +52,25 @@ fn stages(c: &mut Criterion) {
             group.sample_size(if n >= 128 { 10 } else { 20 });
             group.bench_function(BenchmarkId::new("prepare", &id), |b| {
                 b.iter(|| {
-                    prepare(&plan, black_box(&volume), Background::Value(0.0), &mut spec, &mut scratch)
-                        .map(|_| ())
-                        .unwrap()
+                    prepare(
+                        &plan,
+                        black_box(&volume),
+                        Background::Value(0.0),
+                        &mut spec,
+                        &mut scratch,
+                    )
+                    .map(|_| ())
+                    .unwrap()
                 })
             });
-            let spectrum = prepare(&plan, &volume, Background::Value(0.0), &mut spec, &mut scratch).unwrap();
+            let spectrum = prepare(
+                &plan,
+                &volume,
+                Background::Value(0.0),
+                &mut spec,
+                &mut scratch,
+            )
+            .unwrap();
             extract(&spectrum, &cam, &mut ws).unwrap();
             let slice: Vec<Complex32> = ws[..slice_len(cam.lu, cam.lv)].to_vec();
             synthesize(&cam, dims, 0.0, &mut ws, &mut img).unwrap();

@@ -88,9 +88,12 @@ fn finite(a: [f64; 3]) -> bool {
 }
 
 /// The smallest power of two >= max(n, 4), or an error above [`MAX_LEN`].
-pub(crate) fn grid_len(n: usize) -> Option<usize> {
-    let p = n.max(4).checked_next_power_of_two()?;
-    (p <= MAX_LEN).then_some(p)
+pub(crate) const fn grid_len(n: usize) -> Option<usize> {
+    let n = if n < 4 { 4 } else { n };
+    match n.checked_next_power_of_two() {
+        Some(p) if p <= MAX_LEN => Some(p),
+        _ => None,
+    }
 }
 
 impl Camera {

@@ -21,8 +21,9 @@ use crate::slice::{row_frequency, slice_len};
 use num_complex::Complex32;
 
 /// Workspace length of a view with slice grid Lu x Lv, in complex elements.
-pub fn workspace_len(lu: usize, lv: usize) -> usize {
-    slice_len(lu, lv) + (lu / 2 + 1) + lu / 2 + lv.max(lu / 2)
+pub const fn workspace_len(lu: usize, lv: usize) -> usize {
+    let line = if lv > lu / 2 { lv } else { lu / 2 };
+    slice_len(lu, lv) + (lu / 2 + 1) + lu / 2 + line
 }
 
 /// Turns the slice at the front of `workspace` into the image, adding `background` times the

@@ -79,7 +79,9 @@ pub fn sample(dims: [usize; 3], blobs: &[Blob], out: &mut [f32]) -> Result<(), E
                 let v: f64 = blobs
                     .iter()
                     .map(|b| {
-                        let d2: f64 = (0..3).map(|d| (p[d] - b.centre[d]) * (p[d] - b.centre[d])).sum();
+                        let d2: f64 = (0..3)
+                            .map(|d| (p[d] - b.centre[d]) * (p[d] - b.centre[d]))
+                            .sum();
                         b.amplitude * libm::exp(-d2 / (2.0 * b.sigma * b.sigma))
                     })
                     .sum();
@@ -123,7 +125,10 @@ pub fn closed_form_image(
                     bl.amplitude
                         * root_tau
                         * s
-                        * libm::exp(-d2 / (2.0 * s * s) - extinction * depth + 0.5 * extinction * extinction * s * s)
+                        * libm::exp(
+                            -d2 / (2.0 * s * s) - extinction * depth
+                                + 0.5 * extinction * extinction * s * s,
+                        )
                 })
                 .sum();
             out[r * w + c] = v as f32;

@@ -144,7 +144,7 @@ pub struct Plan {
 }
 
 /// Columns stored per row of the Hermitian half spectrum.
-pub(crate) fn half_len(mx: usize) -> usize {
+pub(crate) const fn half_len(mx: usize) -> usize {
     mx / 2 + 1
 }
 
@@ -170,16 +170,18 @@ impl Plan {
         }
         let mut grid = [0usize; 3];
         for d in 0..3 {
-            let want = libm::ceil(sigma * dims[d] as f64);
-            let needed = if want < crate::fft::MAX_LEN as f64 {
-                want as usize
-            } else {
-                usize::MAX
-            };
-            grid[d] = grid_len(needed).ok_or(Error::GridTooLarge {
-                needed,
-                max: crate::fft::MAX_LEN,
-            })?;
+            grid[d] = grid_len_for(dims[d], sigma);
+            if grid[d] == 0 {
+                let want = sigma * dims[d] as f64;
+                return Err(Error::GridTooLarge {
+                    needed: if want < usize::MAX as f64 {
+                        libm::ceil(want) as usize
+                    } else {
+                        usize::MAX
+                    },
+                    max: crate::fft::MAX_LEN,
+                });
+            }
         }
         let spectrum_len = half_len(grid[0])
             .checked_mul(grid[1])
@@ -272,11 +274,7 @@ impl Plan {
     /// Exact memory for rendering one image of `size` from the worst-case view (what static
     /// placement needs). Use [`Plan::memory_for_view`] for one known view.
     pub fn memory(&self, size: ImageSize) -> Memory {
-        let diag = libm::ceil(libm::sqrt(
-            self.dims.iter().map(|&n| (n * n) as f64).sum::<f64>(),
-        )) as usize;
-        let lu = grid_len(size.width.max(diag)).unwrap_or(0);
-        let lv = grid_len(size.height.max(diag)).unwrap_or(0);
+        let [lu, lv] = worst_slice_grid(self.dims, size);
         self.memory_with(size, lu, lv)
     }
 
@@ -293,6 +291,68 @@ impl Plan {
             workspace: crate::image::workspace_len(lu, lv),
             image: size.width * size.height,
         }
+    }
+}
+
+/// The padded length of an axis of `n` samples at oversampling `sigma`, as [`Plan::new`] picks
+/// it (0 when out of range), usable in `const` context for static buffers.
+pub const fn grid_len_for(n: usize, sigma: f64) -> usize {
+    let x = sigma * n as f64;
+    let mut c = x as usize;
+    if (c as f64) < x {
+        c = c.saturating_add(1);
+    }
+    match grid_len(c) {
+        Some(p) => p,
+        None => 0,
+    }
+}
+
+/// [`Plan::spectrum_len`] for `dims` at `sigma`, in `const` context.
+pub const fn spectrum_len_for(dims: [usize; 3], sigma: f64) -> usize {
+    let g = [
+        grid_len_for(dims[0], sigma),
+        grid_len_for(dims[1], sigma),
+        grid_len_for(dims[2], sigma),
+    ];
+    (g[0] / 2 + 1) * g[1] * g[2]
+}
+
+/// [`Plan::prepare_scratch_len`] for `dims` at `sigma`, in `const` context.
+pub const fn prepare_scratch_len_for(dims: [usize; 3], sigma: f64) -> usize {
+    let g = [
+        grid_len_for(dims[0], sigma),
+        grid_len_for(dims[1], sigma),
+        grid_len_for(dims[2], sigma),
+    ];
+    crate::prepare::scratch_len(dims, g)
+}
+
+/// The render workspace for any view of `dims` at `size` ([`Plan::memory`]'s worst case), in
+/// `const` context.
+pub const fn workspace_len_for(dims: [usize; 3], size: ImageSize) -> usize {
+    let [lu, lv] = worst_slice_grid(dims, size);
+    crate::image::workspace_len(lu, lv)
+}
+
+/// The largest slice grid any view of `dims` at `size` can need: the box's diagonal bounds every
+/// projected extent.
+const fn worst_slice_grid(dims: [usize; 3], size: ImageSize) -> [usize; 2] {
+    let d2 = (dims[0] * dims[0] + dims[1] * dims[1] + dims[2] * dims[2]) as f64;
+    // Integer square root, rounded up, without libm (const context).
+    let mut diag = 0usize;
+    while ((diag * diag) as f64) < d2 {
+        diag += 1;
+    }
+    let wu = if size.width > diag { size.width } else { diag };
+    let wv = if size.height > diag {
+        size.height
+    } else {
+        diag
+    };
+    match (grid_len(wu), grid_len(wv)) {
+        (Some(lu), Some(lv)) => [lu, lv],
+        _ => [0, 0],
     }
 }
 
@@ -508,6 +568,29 @@ mod tests {
             last = p.kernel().width;
         }
         assert!(last <= 10, "w at 1e-6 = {last}");
+    }
+
+    #[test]
+    fn const_sizes_match_the_plan() {
+        for dims in [[16, 16, 16], [30, 28, 32], [1, 7, 100], [5, 3, 2]] {
+            for sigma in [1.25, 2.0, 3.0] {
+                let req = PlanRequest {
+                    sigma,
+                    ..PlanRequest::tolerance(1e-3)
+                };
+                let plan = Plan::new(dims, &req).unwrap();
+                assert_eq!(spectrum_len_for(dims, sigma), plan.spectrum_len());
+                assert_eq!(
+                    prepare_scratch_len_for(dims, sigma),
+                    plan.prepare_scratch_len()
+                );
+                let size = ImageSize {
+                    width: 20,
+                    height: 9,
+                };
+                assert_eq!(workspace_len_for(dims, size), plan.memory(size).workspace);
+            }
+        }
     }
 
     #[test]

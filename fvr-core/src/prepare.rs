@@ -42,13 +42,19 @@ struct ScratchLayout {
     total: usize,
 }
 
-fn layout(dims: [usize; 3], grid: [usize; 3]) -> ScratchLayout {
-    let max_m = grid.iter().copied().max().unwrap_or(0);
+const fn layout(dims: [usize; 3], grid: [usize; 3]) -> ScratchLayout {
+    let mut max_m = grid[0];
+    if grid[1] > max_m {
+        max_m = grid[1];
+    }
+    if grid[2] > max_m {
+        max_m = grid[2];
+    }
     let line = BLOCK * max_m;
     let twiddle = grid[0] / 2;
     let deapod = dims;
     let phase = [half_len(grid[0]), grid[1], grid[2]];
-    let total = line + twiddle + deapod.iter().sum::<usize>() + phase.iter().sum::<usize>();
+    let total = line + twiddle + dims[0] + dims[1] + dims[2] + phase[0] + phase[1] + phase[2];
     ScratchLayout {
         line,
         twiddle,
@@ -59,7 +65,7 @@ fn layout(dims: [usize; 3], grid: [usize; 3]) -> ScratchLayout {
 }
 
 /// Scratch length `prepare` needs, in complex elements.
-pub(crate) fn scratch_len(dims: [usize; 3], grid: [usize; 3]) -> usize {
+pub(crate) const fn scratch_len(dims: [usize; 3], grid: [usize; 3]) -> usize {
     layout(dims, grid).total
 }
 

@@ -21,7 +21,7 @@ use crate::spectrum::Spectrum;
 use num_complex::Complex32;
 
 /// Slice buffer length for a camera: `(Lu/2 + 1) * (Lv + 1)` complex values.
-pub fn slice_len(lu: usize, lv: usize) -> usize {
+pub const fn slice_len(lu: usize, lv: usize) -> usize {
     (lu / 2 + 1) * (lv + 1)
 }
 
