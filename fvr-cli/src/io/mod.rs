@@ -1,0 +1,447 @@
+//! Volume readers and image writers.
+//!
+//! In: a path (or bytes and a [`Format`]) and [`LoadOptions`]. Out: a [`Volume`] of `f32`
+//! samples in the project's convention (DESIGN.md §2): a NumPy-style array `a[z][y][x]` with x
+//! fastest, `index = x + nx*(y + ny*z)`. Readers:
+//!
+//! | format | module | spec followed |
+//! | --- | --- | --- |
+//! | NPY 1.0/2.0/3.0 | [`npy`] | NumPy NEP 1 / `numpy.lib.format` |
+//! | NRRD 1–5, `.nrrd` and `.nhdr` | [`nrrd`] | Teem "Definition of NRRD File Format" |
+//! | NIfTI-1 `.nii`, `.nii.gz` | [`nifti`] | `nifti1.h` (NIfTI DFWG) |
+//! | MRC2014 / CCP4 | [`mrc`] | MRC2014 (Cheng et al. 2015), with IMOD's signed-byte flag |
+//! | raw | [`raw`] | caller's [`RawSpec`] |
+//! | PDB ATOM/HETATM | [`pdb`] | wwPDB format v3.3, coordinate section |
+//!
+//! Writers ([`write_npy_f32`], [`write_png`]) go through one helper that writes a temporary
+//! file beside the target and renames it into place, so a failure never leaves a partial file.
+//!
+//! Hostile input is answered with a one-line [`LoadError`], never a panic: every size is
+//! computed with checked arithmetic, the decoded size is checked against
+//! [`LoadOptions::max_bytes`] before anything that large is allocated, gzip streams are inflated
+//! no further than the header declares, and NaN/Inf samples are refused in one place after
+//! decoding (`check_finite`).
+
+mod atomic;
+mod input;
+pub mod npy;
+pub mod raw;
+mod sample;
+
+pub use npy::write_npy_f32;
+pub use sample::{Endian, SampleType};
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A scalar volume in the project's convention.
+#[derive(Clone, PartialEq)]
+pub struct Volume {
+    /// `[nx, ny, nz]`; x varies fastest in `data`.
+    pub dims: [usize; 3],
+    /// Physical voxel size along x, y, z (1.0 when the file does not say).
+    pub spacing: [f64; 3],
+    /// `nx*ny*nz` samples, `index = x + nx*(y + ny*z)`.
+    pub data: Vec<f32>,
+    /// Which reader produced it.
+    pub format: Format,
+    /// The stored sample type as read, e.g. `"int16"`; `"float32"` for PDB densities.
+    pub dtype: &'static str,
+}
+
+impl Volume {
+    /// Smallest and largest sample (both finite: loading refuses NaN and Inf).
+    pub fn range(&self) -> (f32, f32) {
+        self.data
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            })
+    }
+}
+
+impl fmt::Debug for Volume {
+    // The samples are left out: a derived Debug would print millions of numbers.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Volume")
+            .field("dims", &self.dims)
+            .field("spacing", &self.spacing)
+            .field("format", &self.format)
+            .field("dtype", &self.dtype)
+            .field("data.len()", &self.data.len())
+            .finish()
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    Npy,
+    Nrrd,
+    Nifti,
+    Mrc,
+    Raw,
+    Pdb,
+}
+
+impl Format {
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Npy => "NPY",
+            Format::Nrrd => "NRRD",
+            Format::Nifti => "NIfTI-1",
+            Format::Mrc => "MRC",
+            Format::Raw => "raw",
+            Format::Pdb => "PDB",
+        }
+    }
+
+    /// The format a file name's extension implies (case-insensitive; a trailing `.gz` is looked
+    /// through, since the NIfTI, MRC, NPY and PDB readers accept whole-file gzip).
+    pub fn from_path(path: &Path) -> Option<Format> {
+        let name = path.file_name()?.to_str()?.to_ascii_lowercase();
+        let name = name.strip_suffix(".gz").unwrap_or(&name);
+        let ext = name.rsplit_once('.')?.1;
+        Some(match ext {
+            "npy" => Format::Npy,
+            "nrrd" | "nhdr" => Format::Nrrd,
+            "nii" => Format::Nifti,
+            "mrc" | "map" | "ccp4" | "mrcs" | "rec" => Format::Mrc,
+            "pdb" | "ent" => Format::Pdb,
+            "raw" => Format::Raw,
+            _ => return None,
+        })
+    }
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How to read a headerless file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RawSpec {
+    /// `[nx, ny, nz]`, x fastest in the file.
+    pub dims: [usize; 3],
+    pub dtype: SampleType,
+    pub endian: Endian,
+    /// Bytes to skip before the first sample.
+    pub offset: u64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadOptions {
+    /// Layout of a raw file. When set, [`load`] reads the file as raw whatever its extension.
+    pub raw: Option<RawSpec>,
+    /// Voxel size in Å of the density grid a PDB file is turned into.
+    pub pdb_resolution: f64,
+    /// Refuse volumes whose decoded size exceeds this many bytes: the larger of `f32` samples
+    /// and stored samples (`nx*ny*nz*max(4, sample size)`). It also caps the size of any file
+    /// [`load`] reads and of a gzip-compressed PDB file once inflated. For fuzzing, set it to a
+    /// few MiB: PDB grids are sized by atom coordinates, not by input length.
+    pub max_bytes: u64,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            raw: None,
+            pdb_resolution: 1.0,
+            max_bytes: 8 << 30,
+        }
+    }
+}
+
+/// Why a volume could not be loaded. Its `Display` is one line: the file (when known) and the
+/// problem, e.g. `ct.nrrd: header says 512x512x300 int16 (157286400 bytes) but the data has
+/// 1000 bytes`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LoadError {
+    path: Option<PathBuf>,
+    format: Option<Format>,
+    message: String,
+}
+
+impl LoadError {
+    fn new(path: Option<&Path>, format: Option<Format>, message: String) -> Self {
+        // One line whatever the message quoted (OS errors, header text).
+        let message = message.replace(['\n', '\r'], " ");
+        LoadError {
+            path: path.map(Path::to_path_buf),
+            format,
+            message,
+        }
+    }
+
+    /// The problem, without the file name.
+    pub fn message(&self) -> &str {
+        &self.message
+    }
+
+    /// The file, for errors from [`load`].
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+}
+
+impl fmt::Display for LoadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (&self.path, self.format) {
+            (Some(p), _) => write!(f, "{}: {}", p.display(), self.message),
+            (None, Some(fmt)) => write!(f, "{} data: {}", fmt.name(), self.message),
+            (None, None) => f.write_str(&self.message),
+        }
+    }
+}
+
+impl std::error::Error for LoadError {}
+
+/// Loads a volume, choosing the reader by extension (see [`Format::from_path`]); with
+/// `opts.raw` set the file is read as raw whatever its name. Each reader checks its format's
+/// magic number where it has one. A detached NRRD header's data file is found relative to the
+/// header's folder.
+pub fn load(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
+    let format = match opts.raw {
+        Some(_) => Format::Raw,
+        None => Format::from_path(path).ok_or_else(|| {
+            LoadError::new(
+                Some(path),
+                None,
+                "unknown extension; expected .npy, .nrrd, .nhdr, .nii, .nii.gz, .mrc, .map, \
+                 .ccp4, .mrcs, .rec, .pdb, .ent (optionally .gz), or a raw layout"
+                    .into(),
+            )
+        })?,
+    };
+    let fail = |m: String| LoadError::new(Some(path), Some(format), m);
+    let bytes = read_file(path, opts.max_bytes).map_err(fail)?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    decode(&bytes, format, opts, Some(dir)).map_err(fail)
+}
+
+/// [`load`] from memory. A detached NRRD header is an error here, since its data is elsewhere;
+/// nothing else touches the file system, so this is the entry point for fuzzing.
+pub fn load_bytes(bytes: &[u8], format: Format, opts: &LoadOptions) -> Result<Volume, LoadError> {
+    decode(bytes, format, opts, None).map_err(|m| LoadError::new(None, Some(format), m))
+}
+
+fn decode(
+    bytes: &[u8],
+    format: Format,
+    opts: &LoadOptions,
+    dir: Option<&Path>,
+) -> Result<Volume, String> {
+    let vol = match format {
+        Format::Npy => npy::read(bytes, opts)?,
+        Format::Raw => raw::read(bytes, opts)?,
+        Format::Nrrd | Format::Nifti | Format::Mrc | Format::Pdb => {
+            let _ = dir;
+            return Err(format!("{format} reading is not implemented yet"));
+        }
+    };
+    debug_assert_eq!(vol.data.len(), vol.dims.iter().product::<usize>());
+    check_finite(&vol)?;
+    Ok(vol)
+}
+
+/// The one finiteness check, after decoding and any scaling, for every format.
+fn check_finite(vol: &Volume) -> Result<(), String> {
+    let mut bad = vol.data.iter().enumerate().filter(|(_, v)| !v.is_finite());
+    let Some((first, &value)) = bad.next() else {
+        return Ok(());
+    };
+    let count = 1 + bad.count();
+    let [nx, ny, _] = vol.dims;
+    let (x, y, z) = (first % nx, first / nx % ny, first / (nx * ny));
+    Err(format!(
+        "{count} samples are NaN or infinite; the first is {value} at index {first} \
+         (x={x}, y={y}, z={z})"
+    ))
+}
+
+/// Reads a whole file, refusing one larger than `max_bytes` before reading it.
+fn read_file(path: &Path, max_bytes: u64) -> Result<Vec<u8>, String> {
+    let len = std::fs::metadata(path)
+        .map_err(|e| format!("cannot read: {e}"))?
+        .len();
+    if len > max_bytes {
+        return Err(format!(
+            "the file has {len} bytes, over the limit of {max_bytes} (LoadOptions::max_bytes)"
+        ));
+    }
+    std::fs::read(path).map_err(|e| format!("cannot read: {e}"))
+}
+
+/// A header's claim about its data: dimensions and sample type, checked once for overflow,
+/// zero sizes and the byte budget, so no reader allocates on an unchecked size.
+#[derive(Clone, Copy, Debug)]
+struct Layout {
+    dims: [usize; 3],
+    ty: SampleType,
+    /// Stored bytes of the samples.
+    nbytes: usize,
+}
+
+impl Layout {
+    fn new(dims: [usize; 3], ty: SampleType, max_bytes: u64) -> Result<Self, String> {
+        let [nx, ny, nz] = dims;
+        if dims.contains(&0) {
+            return Err(format!("header says {nx}x{ny}x{nz}: a size is zero"));
+        }
+        let too_big = || format!("header says {nx}x{ny}x{nz} {ty}, too large to address");
+        let nvox = nx
+            .checked_mul(ny)
+            .and_then(|n| n.checked_mul(nz))
+            .ok_or_else(too_big)?;
+        let nbytes = nvox.checked_mul(ty.size()).ok_or_else(too_big)?;
+        let decoded = nvox.checked_mul(ty.size().max(4)).ok_or_else(too_big)?;
+        if decoded as u64 > max_bytes {
+            return Err(format!(
+                "header says {nx}x{ny}x{nz} {ty}, {decoded} bytes decoded, over the limit of \
+                 {max_bytes} (LoadOptions::max_bytes)"
+            ));
+        }
+        Ok(Layout { dims, ty, nbytes })
+    }
+
+    /// E.g. `512x512x300 int16 (157286400 bytes)`.
+    fn describe(&self) -> String {
+        let [nx, ny, nz] = self.dims;
+        format!("{nx}x{ny}x{nz} {} ({} bytes)", self.ty, self.nbytes)
+    }
+
+    /// The samples' bytes from the start of `data` (trailing bytes are ignored).
+    fn slice<'a>(&self, data: &'a [u8]) -> Result<&'a [u8], String> {
+        data.get(..self.nbytes).ok_or_else(|| {
+            format!(
+                "header says {} but the data has {} bytes",
+                self.describe(),
+                data.len()
+            )
+        })
+    }
+
+    /// Checks that `data` holds the samples, then decodes them.
+    fn decode(&self, data: &[u8], endian: Endian) -> Result<Vec<f32>, String> {
+        Ok(sample::decode(self.slice(data)?, self.ty, endian))
+    }
+
+    /// The end offset of the samples in a file whose data starts at `offset`.
+    fn end(&self, offset: usize) -> Result<usize, String> {
+        offset
+            .checked_add(self.nbytes)
+            .ok_or_else(|| format!("data offset {offset} is too large"))
+    }
+}
+
+/// The output dims when stored axis `k` (0 = fastest) becomes output axis `axis_of[k]` (0 = x).
+fn permuted(stored: [usize; 3], axis_of: [usize; 3]) -> [usize; 3] {
+    let mut dims = [0; 3];
+    for k in 0..3 {
+        dims[axis_of[k]] = stored[k];
+    }
+    dims
+}
+
+/// Reorders samples stored with axis `k` of length `stored[k]` so that it becomes output axis
+/// `axis_of[k]` (a permutation of 0..3), giving x-fastest data of dims
+/// [`permuted`]`(stored, axis_of)`. Used for MRC's mapc/mapr/maps and Fortran-ordered NPY.
+fn reorder(data: Vec<f32>, stored: [usize; 3], axis_of: [usize; 3]) -> Vec<f32> {
+    if axis_of == [0, 1, 2] {
+        return data;
+    }
+    let dims = permuted(stored, axis_of);
+    let out_stride = [1, dims[0], dims[0] * dims[1]];
+    let s = axis_of.map(|a| out_stride[a]);
+    let mut out = vec![0.0; data.len()];
+    for (row, samples) in data.chunks_exact(stored[0]).enumerate() {
+        let base = (row % stored[1]) * s[1] + (row / stored[1]) * s[2];
+        for (i0, &v) in samples.iter().enumerate() {
+            out[base + i0 * s[0]] = v;
+        }
+    }
+    out
+}
+
+/// Quotes text taken from a file for an error message: escaped (so it stays one line) and cut
+/// to a readable length.
+fn quote(s: &str) -> String {
+    const MAX: usize = 40;
+    match s.char_indices().nth(MAX) {
+        Some((i, _)) => format!("{:?}...", &s[..i]),
+        None => format!("{s:?}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reorder_moves_each_stored_axis_where_it_is_told() {
+        // Stored dims (fast..slow) 2,3,4 with values = their stored index.
+        let stored = [2, 3, 4];
+        let data: Vec<f32> = (0..24).map(|i| i as f32).collect();
+        assert_eq!(permuted(stored, [2, 0, 1]), [3, 4, 2]);
+        let out = reorder(data, stored, [2, 0, 1]);
+        for i2 in 0..4 {
+            for i1 in 0..3 {
+                for i0 in 0..2 {
+                    let v = (i0 + 2 * (i1 + 3 * i2)) as f32; // the stored index
+                                                             // out axis 2 <- i0, axis 0 <- i1, axis 1 <- i2
+                    let (x, y, z) = (i1, i2, i0);
+                    assert_eq!(out[x + 3 * (y + 4 * z)], v);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn layout_refuses_zero_overflow_and_budget() {
+        let t = SampleType::I16;
+        assert!(Layout::new([0, 1, 1], t, 1 << 30)
+            .unwrap_err()
+            .contains("zero"));
+        let big = usize::MAX / 2;
+        assert!(Layout::new([big, big, 2], t, u64::MAX).is_err());
+        let e = Layout::new([100, 100, 100], t, 1000).unwrap_err();
+        assert!(e.contains("over the limit"), "{e}");
+        let l = Layout::new([4, 5, 6], SampleType::F64, 1 << 20).unwrap();
+        assert_eq!(l.describe(), "4x5x6 float64 (960 bytes)");
+        let e = l.slice(&[0u8; 10]).unwrap_err();
+        assert_eq!(
+            e,
+            "header says 4x5x6 float64 (960 bytes) but the data has 10 bytes"
+        );
+    }
+
+    #[test]
+    fn error_display_is_one_line_and_names_the_file() {
+        let e = LoadError::new(
+            Some(Path::new("ct.nrrd")),
+            Some(Format::Nrrd),
+            "a\nb".into(),
+        );
+        assert_eq!(e.to_string(), "ct.nrrd: a b");
+        let e = LoadError::new(None, Some(Format::Mrc), "bad".into());
+        assert_eq!(e.to_string(), "MRC data: bad");
+        assert_eq!(quote("a\"\n"), r#""a\"\n""#);
+        assert!(quote(&"x".repeat(100)).ends_with("..."));
+    }
+
+    #[test]
+    fn extension_picks_the_format() {
+        let f = |s: &str| Format::from_path(Path::new(s));
+        assert_eq!(f("a/CT.NRRD"), Some(Format::Nrrd));
+        assert_eq!(f("x.nhdr"), Some(Format::Nrrd));
+        assert_eq!(f("brain.nii.gz"), Some(Format::Nifti));
+        assert_eq!(f("emd_1234.map.gz"), Some(Format::Mrc));
+        assert_eq!(f("pdb1hpv.ent.gz"), Some(Format::Pdb));
+        assert_eq!(f("v.npy"), Some(Format::Npy));
+        assert_eq!(f("v.raw"), Some(Format::Raw));
+        assert_eq!(f("v.tif"), None);
+        assert_eq!(f("noext"), None);
+        assert_eq!(f("x.gz"), None);
+    }
+}
