@@ -25,6 +25,7 @@
 mod atomic;
 mod input;
 pub mod npy;
+pub mod nrrd;
 pub mod raw;
 mod sample;
 
@@ -234,9 +235,9 @@ fn decode(
 ) -> Result<Volume, String> {
     let vol = match format {
         Format::Npy => npy::read(bytes, opts)?,
+        Format::Nrrd => nrrd::read(bytes, opts, dir)?,
         Format::Raw => raw::read(bytes, opts)?,
-        Format::Nrrd | Format::Nifti | Format::Mrc | Format::Pdb => {
-            let _ = dir;
+        Format::Nifti | Format::Mrc | Format::Pdb => {
             return Err(format!("{format} reading is not implemented yet"));
         }
     };
