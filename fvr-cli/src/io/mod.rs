@@ -24,6 +24,7 @@
 
 mod atomic;
 mod input;
+pub mod nifti;
 pub mod npy;
 pub mod nrrd;
 pub mod raw;
@@ -236,8 +237,9 @@ fn decode(
     let vol = match format {
         Format::Npy => npy::read(bytes, opts)?,
         Format::Nrrd => nrrd::read(bytes, opts, dir)?,
+        Format::Nifti => nifti::read(bytes, opts)?,
         Format::Raw => raw::read(bytes, opts)?,
-        Format::Nifti | Format::Mrc | Format::Pdb => {
+        Format::Mrc | Format::Pdb => {
             return Err(format!("{format} reading is not implemented yet"));
         }
     };

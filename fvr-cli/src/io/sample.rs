@@ -117,6 +117,36 @@ pub fn decode(bytes: &[u8], ty: SampleType, endian: Endian) -> Vec<f32> {
     }
 }
 
+/// Fixed-offset scalar fields of a binary header (NIfTI, MRC) in a known byte order.
+///
+/// Callers check the header length before reading fields, so an offset past the end is a
+/// programming error, not a property of the file.
+pub struct Fields<'a> {
+    pub bytes: &'a [u8],
+    pub endian: Endian,
+}
+
+impl Fields<'_> {
+    fn array<const N: usize>(&self, at: usize) -> [u8; N] {
+        le_array(&self.bytes[at..at + N], self.endian)
+    }
+    pub fn i16(&self, at: usize) -> i16 {
+        i16::from_le_bytes(self.array(at))
+    }
+    pub fn i32(&self, at: usize) -> i32 {
+        i32::from_le_bytes(self.array(at))
+    }
+    pub fn f32(&self, at: usize) -> f32 {
+        f32::from_le_bytes(self.array(at))
+    }
+}
+
+/// An `f32` header field as the `f64` its writer meant: the shortest decimal that reads back as
+/// the same `f32` (so a pixdim of `0.7f32` becomes 0.7, not 0.699999988079071).
+pub fn widen(v: f32) -> f64 {
+    v.to_string().parse().unwrap_or(v as f64)
+}
+
 /// Every conversion is written for little-endian bytes; big-endian input is byte-reversed first,
 /// so each type needs one conversion and not two. `c` must hold exactly `N` bytes.
 fn le_array<const N: usize>(c: &[u8], endian: Endian) -> [u8; N] {
@@ -169,6 +199,15 @@ mod tests {
         assert_eq!(decode(&le, SampleType::U32, Endian::Little), vec![4.0e9]);
         assert_eq!(decode(&[0xff], SampleType::I8, Endian::Big), vec![-1.0]);
         assert_eq!(decode(&[0xff], SampleType::U8, Endian::Big), vec![255.0]);
+    }
+
+    #[test]
+    fn widen_keeps_the_decimal_the_writer_meant() {
+        assert_eq!(widen(0.7), 0.7);
+        assert_eq!(widen(0.9570312), 0.9570312);
+        assert_eq!(widen(1.0e-30), 1.0e-30);
+        assert!(widen(f32::NAN).is_nan());
+        assert_eq!(widen(f32::INFINITY), f64::INFINITY);
     }
 
     #[test]
