@@ -24,6 +24,7 @@
 
 mod atomic;
 mod input;
+pub mod mrc;
 pub mod nifti;
 pub mod npy;
 pub mod nrrd;
@@ -238,8 +239,9 @@ fn decode(
         Format::Npy => npy::read(bytes, opts)?,
         Format::Nrrd => nrrd::read(bytes, opts, dir)?,
         Format::Nifti => nifti::read(bytes, opts)?,
+        Format::Mrc => mrc::read(bytes, opts)?,
         Format::Raw => raw::read(bytes, opts)?,
-        Format::Mrc | Format::Pdb => {
+        Format::Pdb => {
             return Err(format!("{format} reading is not implemented yet"));
         }
     };
