@@ -28,6 +28,7 @@ pub mod mrc;
 pub mod nifti;
 pub mod npy;
 pub mod nrrd;
+pub mod pdb;
 pub mod raw;
 mod sample;
 
@@ -241,9 +242,7 @@ fn decode(
         Format::Nifti => nifti::read(bytes, opts)?,
         Format::Mrc => mrc::read(bytes, opts)?,
         Format::Raw => raw::read(bytes, opts)?,
-        Format::Pdb => {
-            return Err(format!("{format} reading is not implemented yet"));
-        }
+        Format::Pdb => pdb::read(bytes, opts)?,
     };
     debug_assert_eq!(vol.data.len(), vol.dims.iter().product::<usize>());
     check_finite(&vol)?;
