@@ -29,10 +29,12 @@ pub mod nifti;
 pub mod npy;
 pub mod nrrd;
 pub mod pdb;
+mod png_out;
 pub mod raw;
 mod sample;
 
 pub use npy::write_npy_f32;
+pub use png_out::write_png;
 pub use sample::{Endian, SampleType};
 
 use std::fmt;
