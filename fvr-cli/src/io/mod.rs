@@ -436,6 +436,166 @@ mod tests {
         assert!(quote(&"x".repeat(100)).ends_with("..."));
     }
 
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("fvr-io-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn gz(b: &[u8]) -> Vec<u8> {
+        use std::io::Write;
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        e.write_all(b).unwrap();
+        e.finish().unwrap()
+    }
+
+    /// One small valid file per reader, for the disk and mutation tests.
+    fn samples() -> Vec<(&'static str, Format, Vec<u8>)> {
+        let i16s: Vec<u8> = (0..24i16)
+            .flat_map(|v| (v * 7 - 50).to_le_bytes())
+            .collect();
+        let nii = nifti::tests::nii(
+            &[4, 3, 2],
+            4,
+            [0.5, 1.0, 2.0],
+            (0.0, 0.0),
+            &i16s,
+            Endian::Little,
+        );
+        let mrc = mrc::tests::Mrc::new([4, 3, 2], 1).bytes(&i16s);
+        let nrrd = |enc: &str, data: &[u8]| {
+            let h = format!(
+                "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nendian: little\n\
+                 encoding: {enc}\nspace directions: (0.5,0,0) (0,1,0) (0,0,2)\n\n"
+            );
+            [h.as_bytes(), data].concat()
+        };
+        let npy = {
+            let h = "{'descr': '<i2', 'fortran_order': False, 'shape': (2, 3, 4), }\n";
+            let mut v = b"\x93NUMPY\x01\x00".to_vec();
+            v.extend((h.len() as u16).to_le_bytes());
+            v.extend(h.as_bytes());
+            v.extend(&i16s);
+            v
+        };
+        let pdb =
+            "ATOM      1  N   ALA A   1       1.000   2.000   3.000  1.00 20.00           N\n\
+                   HETATM    2 FE   HEM A   2       2.000   2.500   3.000  0.50 20.00          FE\n\
+                   END\n";
+        vec![
+            ("v.nii", Format::Nifti, nii.clone()),
+            ("v.nii.gz", Format::Nifti, gz(&nii)),
+            ("v.mrc", Format::Mrc, mrc.clone()),
+            ("v.map.gz", Format::Mrc, gz(&mrc)),
+            ("v.nrrd", Format::Nrrd, nrrd("raw", &i16s)),
+            ("vz.nrrd", Format::Nrrd, nrrd("gzip", &gz(&i16s))),
+            ("v.npy", Format::Npy, npy),
+            ("v.pdb", Format::Pdb, pdb.as_bytes().to_vec()),
+            ("v.ent.gz", Format::Pdb, gz(pdb.as_bytes())),
+        ]
+    }
+
+    #[test]
+    fn every_format_loads_from_disk_by_extension() {
+        let dir = scratch("disk");
+        for (name, format, bytes) in samples() {
+            let p = dir.join(name);
+            std::fs::write(&p, &bytes).unwrap();
+            let v = load(&p, &LoadOptions::default()).unwrap();
+            assert_eq!(v.format, format, "{name}");
+            if format != Format::Pdb {
+                assert_eq!(v.dims, [4, 3, 2], "{name}");
+                assert_eq!(
+                    (v.data[0], v.data[23], v.dtype),
+                    (-50.0, 111.0, "int16"),
+                    "{name}"
+                );
+            }
+            if matches!(format, Format::Nifti | Format::Nrrd) {
+                assert_eq!(v.spacing, [0.5, 1.0, 2.0], "{name}");
+            }
+            // A truncated copy names the file in its one-line error (text PDB has no length).
+            if name != "v.pdb" {
+                let short = dir.join(format!("short-{name}"));
+                std::fs::write(&short, &bytes[..bytes.len() - 3]).unwrap();
+                let e = load(&short, &LoadOptions::default())
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    e.starts_with(&short.display().to_string()) && !e.contains('\n'),
+                    "{e}"
+                );
+            }
+        }
+        // An explicit raw layout wins over the extension.
+        let p = dir.join("scan.img");
+        std::fs::write(&p, [1u8, 2, 3, 4]).unwrap();
+        let opts = LoadOptions {
+            raw: Some(RawSpec {
+                dims: [2, 2, 1],
+                dtype: SampleType::U8,
+                endian: Endian::Little,
+                offset: 0,
+            }),
+            ..LoadOptions::default()
+        };
+        assert_eq!(load(&p, &opts).unwrap().data, vec![1.0, 2.0, 3.0, 4.0]);
+        let e = load(&p, &LoadOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("unknown extension"), "{e}");
+        let e = load(&dir.join("v.raw"), &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cannot read"), "{e}");
+        let tiny = LoadOptions {
+            max_bytes: 10,
+            ..LoadOptions::default()
+        };
+        let e = load(&dir.join("v.nii"), &tiny).unwrap_err().to_string();
+        assert!(e.contains("over the limit of 10"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A poor man's fuzzer: random corruptions of valid files must give errors, never panics.
+    #[test]
+    fn mutated_files_never_panic() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let opts = LoadOptions {
+            max_bytes: 1 << 24,
+            ..LoadOptions::default()
+        };
+        for (name, format, bytes) in samples() {
+            for _ in 0..1500 {
+                let mut b = bytes.clone();
+                for _ in 0..1 + rand() % 4 {
+                    let at = (rand() as usize) % b.len().max(1);
+                    match rand() % 5 {
+                        0 => b.truncate(at),
+                        1 => b.insert(at.min(b.len()), rand() as u8),
+                        2 if !b.is_empty() => b[at] = rand() as u8,
+                        3 if at + 4 <= b.len() => {
+                            let v = [0u32, u32::MAX, 0x7fff_ffff, 0x8000_0000][rand() as usize % 4];
+                            b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+                        }
+                        _ if !b.is_empty() => b[at] ^= 1 << (rand() % 8),
+                        _ => {}
+                    }
+                }
+                let r = std::panic::catch_unwind(|| load_bytes(&b, format, &opts));
+                assert!(r.is_ok(), "{name}: panic on input {b:02x?}");
+                if let Ok(Err(e)) = r {
+                    assert!(!e.to_string().contains('\n'));
+                }
+            }
+        }
+    }
+
     #[test]
     fn extension_picks_the_format() {
         let f = |s: &str| Format::from_path(Path::new(s));
