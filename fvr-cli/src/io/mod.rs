@@ -102,7 +102,7 @@ impl Format {
     }
 
     /// The format a file name's extension implies (case-insensitive; a trailing `.gz` is looked
-    /// through, since the NIfTI, MRC, NPY and PDB readers accept whole-file gzip).
+    /// through, since all readers but NRRD accept whole-file gzip, and NRRD explains).
     pub fn from_path(path: &Path) -> Option<Format> {
         let name = path.file_name()?.to_str()?.to_ascii_lowercase();
         let name = name.strip_suffix(".gz").unwrap_or(&name);
@@ -223,13 +223,15 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
     let fail = |m: String| LoadError::new(Some(path), Some(format), m);
     let bytes = read_file(path, opts.max_bytes).map_err(fail)?;
     let dir = path.parent().unwrap_or(Path::new(""));
-    decode(&bytes, format, opts, Some(dir)).map_err(fail)
+    let gz_name = path.to_string_lossy().to_ascii_lowercase().ends_with(".gz");
+    decode(&bytes, format, opts, Some(dir), gz_name).map_err(fail)
 }
 
-/// [`load`] from memory. A detached NRRD header is an error here, since its data is elsewhere;
-/// nothing else touches the file system, so this is the entry point for fuzzing.
+/// [`load`] from memory. A detached NRRD header is an error here, since its data is elsewhere,
+/// and raw data is never taken for gzip (there is no name to say so); nothing touches the file
+/// system, so this is the entry point for fuzzing.
 pub fn load_bytes(bytes: &[u8], format: Format, opts: &LoadOptions) -> Result<Volume, LoadError> {
-    decode(bytes, format, opts, None).map_err(|m| LoadError::new(None, Some(format), m))
+    decode(bytes, format, opts, None, false).map_err(|m| LoadError::new(None, Some(format), m))
 }
 
 fn decode(
@@ -237,13 +239,14 @@ fn decode(
     format: Format,
     opts: &LoadOptions,
     dir: Option<&Path>,
+    gz_name: bool,
 ) -> Result<Volume, String> {
     let vol = match format {
         Format::Npy => npy::read(bytes, opts)?,
         Format::Nrrd => nrrd::read(bytes, opts, dir)?,
         Format::Nifti => nifti::read(bytes, opts)?,
         Format::Mrc => mrc::read(bytes, opts)?,
-        Format::Raw => raw::read(bytes, opts)?,
+        Format::Raw => raw::read(bytes, opts, gz_name)?,
         Format::Pdb => pdb::read(bytes, opts)?,
     };
     debug_assert_eq!(vol.data.len(), vol.dims.iter().product::<usize>());
@@ -541,6 +544,17 @@ mod tests {
             ..LoadOptions::default()
         };
         assert_eq!(load(&p, &opts).unwrap().data, vec![1.0, 2.0, 3.0, 4.0]);
+        let pz = dir.join("scan.raw.gz");
+        std::fs::write(&pz, gz(&[1, 2, 3, 4])).unwrap();
+        assert_eq!(load(&pz, &opts).unwrap().data, vec![1.0, 2.0, 3.0, 4.0]);
+        std::fs::write(&pz, gz(&[1, 2, 3, 4, 5])).unwrap();
+        let e = load(&pz, &opts).unwrap_err().to_string();
+        assert!(e.contains("more than 4 bytes"), "{e}");
+        // NRRD compresses inside; a gzipped .nrrd gets told so.
+        let nrrd = std::fs::read(dir.join("v.nrrd")).unwrap();
+        std::fs::write(dir.join("v.nrrd.gz"), gz(&nrrd)).unwrap();
+        let e = load(&dir.join("v.nrrd.gz"), &LoadOptions::default());
+        assert!(e.unwrap_err().to_string().contains("compressed as a whole"));
         let e = load(&p, &LoadOptions::default()).unwrap_err().to_string();
         assert!(e.contains("unknown extension"), "{e}");
         let e = load(&dir.join("v.raw"), &LoadOptions::default())

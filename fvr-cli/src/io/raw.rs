@@ -3,32 +3,41 @@
 //! In: the file's bytes and a [`RawSpec`](super::RawSpec) (dims `[nx, ny, nz]` with x fastest,
 //! sample type, byte order, header bytes to skip). Out: a [`Volume`] with unit spacing.
 //!
+//! A raw file has no magic to tell gzip from data, so only [`load`](super::load) of a name
+//! ending in `.gz` inflates it (no further than the layout needs); [`load_bytes`](super::load_bytes)
+//! never does.
+//!
 //! With no header to cross-check, the one safeguard against a mistyped layout is the file size,
 //! so the bytes after the offset must match the layout exactly: a longer file is refused too.
 
+use super::input::Input;
 use super::{Format, Layout, LoadOptions, Volume};
 
-pub(super) fn read(bytes: &[u8], opts: &LoadOptions) -> Result<Volume, String> {
+pub(super) fn read(bytes: &[u8], opts: &LoadOptions, gzip: bool) -> Result<Volume, String> {
     let spec = opts.raw.ok_or(
         "a raw file needs its layout (LoadOptions::raw: dims, sample type, byte order, offset)",
     )?;
     let layout = Layout::new(spec.dims, spec.dtype, opts.max_bytes)?;
-    let data = usize::try_from(spec.offset)
-        .ok()
-        .and_then(|o| bytes.get(o..))
-        .ok_or_else(|| {
-            format!(
-                "offset {} is past the end of the {}-byte file",
-                spec.offset,
-                bytes.len()
-            )
-        })?;
+    let offset =
+        usize::try_from(spec.offset).map_err(|_| format!("offset {} is too large", spec.offset))?;
+    let mut input;
+    let file = if gzip {
+        input = Input::new(bytes, true);
+        input.upto(layout.end(offset)?, "what the layout declares")?
+    } else {
+        bytes
+    };
+    let data = file.get(offset..).ok_or_else(|| {
+        format!(
+            "offset {offset} is past the end of the {}-byte file",
+            file.len()
+        )
+    })?;
     if data.len() != layout.nbytes {
         return Err(format!(
-            "the layout says {} but the file has {} bytes after offset {}",
+            "the layout says {} but the file has {} bytes after offset {offset}",
             layout.describe(),
             data.len(),
-            spec.offset
         ));
     }
     Ok(Volume {
