@@ -61,15 +61,9 @@ fn create_temp(path: &Path) -> io::Result<(PathBuf, File)> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_util::scratch;
     use super::*;
     use std::io::Write;
-
-    fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("fvr-atomic-{}-{name}", std::process::id()));
-        let _ = fs::remove_dir_all(&d);
-        fs::create_dir_all(&d).unwrap();
-        d
-    }
 
     #[test]
     fn failure_leaves_old_file_and_no_temporary() {

@@ -118,15 +118,10 @@ fn gzip_error(e: std::io::Error) -> String {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_util::gz;
     use super::*;
     use flate2::write::GzEncoder;
     use std::io::Write;
-
-    fn gz(data: &[u8]) -> Vec<u8> {
-        let mut e = GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        e.write_all(data).unwrap();
-        e.finish().unwrap()
-    }
 
     #[test]
     fn gzip_must_end_where_declared() {

@@ -383,8 +383,34 @@ fn quote(s: &str) -> String {
     }
 }
 
+/// [`quote`] for header bytes that may not be UTF-8.
+fn quote_bytes(b: &[u8]) -> String {
+    quote(&String::from_utf8_lossy(b))
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    use std::io::Write;
+    use std::path::PathBuf;
+
+    /// A fresh, empty folder under the system temp dir, unique per process and test.
+    pub fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("fvr-io-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    pub fn gz(b: &[u8]) -> Vec<u8> {
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        e.write_all(b).unwrap();
+        e.finish().unwrap()
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::test_util::{gz, scratch};
     use super::*;
 
     #[test]
@@ -437,20 +463,6 @@ mod tests {
         assert_eq!(e.to_string(), "MRC data: bad");
         assert_eq!(quote("a\"\n"), r#""a\"\n""#);
         assert!(quote(&"x".repeat(100)).ends_with("..."));
-    }
-
-    fn scratch(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("fvr-io-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
-    }
-
-    fn gz(b: &[u8]) -> Vec<u8> {
-        use std::io::Write;
-        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
     }
 
     /// One small valid file per reader, for the disk and mutation tests.

@@ -13,7 +13,7 @@
 
 use super::input::{is_gzip, Input};
 use super::sample::{widen, Endian, Fields, SampleType};
-use super::{Format, Layout, LoadOptions, Volume};
+use super::{quote_bytes, Format, Layout, LoadOptions, Volume};
 
 const HEADER_LEN: usize = 348;
 /// Where data starts when a single-file header says 0 (a writer bug nibabel also repairs).
@@ -55,8 +55,8 @@ pub(super) fn read(bytes: &[u8], opts: &LoadOptions) -> Result<Volume, String> {
         }
         m => {
             return Err(format!(
-                "bad magic {:?} (want \"n+1\"); Analyze 7.5 files are not supported",
-                String::from_utf8_lossy(m)
+                "bad magic {} (want \"n+1\"); Analyze 7.5 files are not supported",
+                quote_bytes(m)
             ))
         }
     }
@@ -154,8 +154,8 @@ pub(super) fn read(bytes: &[u8], opts: &LoadOptions) -> Result<Volume, String> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::super::load_bytes;
+    use super::super::test_util::gz;
     use super::*;
-    use std::io::Write;
 
     /// A minimal single-file NIfTI-1 image; fields are written in `endian`.
     pub fn nii(
@@ -193,12 +193,6 @@ pub(crate) mod tests {
 
     fn load(b: &[u8]) -> Result<Volume, String> {
         load_bytes(b, Format::Nifti, &LoadOptions::default()).map_err(|e| e.to_string())
-    }
-
-    fn gz(b: &[u8]) -> Vec<u8> {
-        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
     }
 
     #[test]

@@ -369,6 +369,7 @@ fn invalid(msg: &str) -> io::Error {
 #[cfg(test)]
 mod tests {
     use super::super::load_bytes;
+    use super::super::test_util::scratch;
     use super::*;
 
     fn npy(major: u8, header: &str, data: &[u8]) -> Vec<u8> {
@@ -489,8 +490,7 @@ mod tests {
 
     #[test]
     fn writer_output_reads_back() {
-        let dir = std::env::temp_dir().join(format!("fvr-npy-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("npy");
         let p = dir.join("img.npy");
         let data: Vec<f32> = (0..2 * 3 * 3).map(|i| i as f32 * 0.25).collect();
         write_npy_f32(&p, &[2, 3, 3], &data).unwrap();

@@ -19,7 +19,7 @@
 
 use super::input::{is_gzip, Input};
 use super::sample::{Endian, SampleType};
-use super::{quote, read_file, Format, Layout, LoadOptions, Volume};
+use super::{quote, quote_bytes, read_file, Format, Layout, LoadOptions, Volume};
 use std::path::Path;
 
 /// Headers are a few KiB even with DWI gradient tables; beyond this the blank line is missing.
@@ -168,10 +168,7 @@ fn parse_header(bytes: &[u8]) -> Result<(Header, Option<&[u8]>), String> {
     match magic {
         b"NRRD0001" | b"NRRD0002" | b"NRRD0003" | b"NRRD0004" | b"NRRD0005" => {}
         m if m.starts_with(b"NRRD") => {
-            return Err(format!(
-                "unsupported NRRD version {}",
-                quote(&String::from_utf8_lossy(m))
-            ))
+            return Err(format!("unsupported NRRD version {}", quote_bytes(m)))
         }
         _ if is_gzip(bytes) => {
             return Err(
@@ -209,7 +206,7 @@ fn parse_header(bytes: &[u8]) -> Result<(Header, Option<&[u8]>), String> {
             (None, None) => {
                 return Err(format!(
                     "header line {line_no} is neither 'field: value' nor 'key:=value': {}",
-                    quote(&String::from_utf8_lossy(line))
+                    quote_bytes(line)
                 ))
             }
         };
@@ -471,9 +468,9 @@ fn parse_ascii(text: &[u8], layout: &Layout) -> Result<Vec<f32>, String> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_util::{gz, scratch};
     use super::super::{load, load_bytes};
     use super::*;
-    use std::io::Write;
 
     fn load_mem(b: &[u8]) -> Result<Volume, String> {
         load_bytes(b, Format::Nrrd, &LoadOptions::default()).map_err(|e| e.to_string())
@@ -483,12 +480,6 @@ mod tests {
         let mut v = header.as_bytes().to_vec();
         v.extend(data);
         v
-    }
-
-    fn gz(b: &[u8]) -> Vec<u8> {
-        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        e.write_all(b).unwrap();
-        e.finish().unwrap()
     }
 
     fn i16s_be(n: i16) -> Vec<u8> {
@@ -580,7 +571,7 @@ mod tests {
 
     #[test]
     fn detached_header_with_line_skip() {
-        let dir = std::env::temp_dir().join(format!("fvr-nrrd-{}", std::process::id()));
+        let dir = scratch("nhdr");
         std::fs::create_dir_all(dir.join("sub")).unwrap();
         let data = [b"P5\n2 2\n255\n".as_slice(), &[10, 20, 30, 40]].concat();
         std::fs::write(dir.join("sub/img.pgm"), &data).unwrap();

@@ -21,7 +21,7 @@
 //! with no atoms is an error.
 
 use super::input::{is_gzip, Input};
-use super::{quote, Format, Layout, LoadOptions, SampleType, Volume};
+use super::{quote, quote_bytes, Format, Layout, LoadOptions, SampleType, Volume};
 use std::borrow::Cow;
 
 /// Elements by atomic number (index + 1).
@@ -233,7 +233,7 @@ fn parse_atom(line: &[u8], hetatm: bool, n: usize) -> Result<Atom, String> {
         format!(
             "line {n}: unknown element (columns 77-78 {}, atom name {})",
             quote(symbol),
-            ascii(&line[12..16])
+            quote_bytes(&line[12..16])
         )
     })?;
     Ok(Atom {
@@ -276,10 +276,6 @@ fn element_from_name(name: &[u8], hetatm: bool) -> Option<(u32, f64)> {
         }
     }
     element(&letter(name[0])?.to_string())
-}
-
-fn ascii(b: &[u8]) -> String {
-    quote(&String::from_utf8_lossy(b))
 }
 
 #[cfg(test)]

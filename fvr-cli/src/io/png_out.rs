@@ -68,12 +68,12 @@ pub fn write_png(
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_util::scratch;
     use super::*;
 
     #[test]
     fn writes_decodable_png_and_refuses_bad_arguments() {
-        let dir = std::env::temp_dir().join(format!("fvr-png-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("png");
         let p = dir.join("img.png");
         let data = [0.0, 0.5, 1.0, 2.0, -1.0, f32::NAN];
         write_png(&p, 3, 2, 1, 16, &data).unwrap();
