@@ -32,52 +32,70 @@
 //!
 //! # Algorithm
 //!
-//! Iterative radix-2 decimation in time: bit-reversal permutation, then
-//! `log2 N` stages of butterflies `(a + w*b, a - w*b)`. Within a stage the
-//! twiddle `w_j` for `j >= h/2` (half-span `h`) is `w_(j-h/2)` times `-i`
-//! (`+i` for the inverse), so one table entry serves two butterflies and the
-//! rotation by `∓i` is exact. The butterflies with `w = 1` or `w = ∓i` use no
-//! multiply at all and are exact. Twiddles come from one quarter-wave Q31
-//! table ([`super::tables`]); the real transforms run the `N/2`-point complex
-//! FFT on even/odd samples packed as `re/im` and split (or, for the inverse,
-//! pre-combine) the half spectrum with the `N`-point twiddles.
+//! Iterative decimation in time on a bit-reversed buffer, radix-4: every
+//! pass fuses two radix-2 stages, so a 4^p-point transform takes `p` passes;
+//! when `log2 N` is odd, one radix-2 pass with `w = 1` comes first. A radix-4
+//! butterfly on the elements `j, j+h, j+2h, j+3h` of a group of `4h` (the
+//! binary bit-reversed order, so the second and third operands are the ones
+//! swapped relative to digit reversal) is, with `w = exp(∓2 pi i j / 4h)`:
+//!
+//! ```text
+//! s0 = a + w^2 b   s1 = a - w^2 b   s2 = w c + w^3 d   s3 = w c - w^3 d
+//! y[j] = s0 + s2   y[j+h] = s1 ∓ i s3   y[j+2h] = s0 - s2   y[j+3h] = s1 ± i s3
+//! ```
+//!
+//! (upper signs forward). The butterflies with `j = 0` (all twiddles 1) use
+//! no multiply and are exact. Twiddles come from one quarter-wave Q31 table
+//! ([`super::tables`]) by symmetry, for every size. The real transforms run
+//! the `N/2`-point complex FFT on even/odd samples packed as `re/im` and split
+//! (or, for the inverse, pre-combine) the half spectrum with the `N`-point
+//! twiddles: `2 X[k] = A - i w^k B` with `A = Z[k] + conj Z[N/2-k]`,
+//! `B = Z[k] - conj Z[N/2-k]`, and `2 Z[k] = A' + i conj(w^k) B'` for the
+//! inverse (`A'`, `B'` likewise from `X`).
 //!
 //! # Scaling (block floating point)
 //!
-//! Before every stage (and before the real-FFT split/merge pass) the largest
-//! component magnitude `M` of the block is known (it is tracked while the
-//! previous stage writes its outputs). A stage can grow a component by at
-//! most a factor `G`: `G = 2` for the first two stages (twiddles `1`, `∓i`)
-//! and `G = 1 + sqrt 2` for the others (and for the split/merge pass). From
-//! `M` and `G` the stage picks:
+//! Before every pass (and before the real-FFT split/merge pass) the largest
+//! component magnitude `M` of the block is known exactly (it is tracked while
+//! the previous pass writes its outputs). A pass can grow a component by at
+//! most a factor `G`: `G = 2` for the radix-2 pass, `G = 4` for a radix-4
+//! pass whose twiddles are all 1 (the first one), `G = 1 + 3 sqrt 2 = 5.243`
+//! for the other radix-4 passes and `G = 2` for the split/merge pass of the
+//! real transforms (its twiddles lie in the first quadrant, so e.g.
+//! `Re 2 X[k] = a (1 - sin) + c (1 + sin) + (b + d) cos <= 2 M (1 + cos)`).
+//! From `M` and `G` the pass picks:
 //!
-//! * if `G * M` fits with a factor two to spare, a left shift by as many
-//!   bits `k` as still fit (exact; it is what keeps a faint input at full
-//!   precision: the input block is normalised up before the first stage and
-//!   any later block that lost headroom is normalised up again);
-//! * otherwise the smallest right shift `s` (0, 1 or 2) with which
-//!   `G * M / 2^s` cannot overflow.
+//! * when even `2 * G * M` fits, a left shift of the whole block by as many
+//!   bits `k` as keep `G * M` in range (exact; this is what keeps a faint
+//!   input at full precision: the input block is normalised up before the
+//!   first pass, and any later block that lost headroom is normalised again);
+//! * otherwise the smallest right shift `s` (0..=3, applied inside the pass,
+//!   with rounding) with which `G * M / 2^s` cannot overflow.
 //!
-//! The exponent accumulates `s - k` per stage. Every result is still
-//! saturated on the way out, so even a mis-estimate could not wrap around.
+//! The bound `G * M` is computed with `G` rounded up in 16.16 fixed point
+//! plus a margin of 4 LSB, which covers the twiddles' rounding (a quantised
+//! twiddle can be longer than 1 by `0.71 * 2^-15` in Q15), so the shift
+//! choice provably prevents overflow for every input. The exponent
+//! accumulates `s - k` per pass. Every result is saturated on the way out
+//! anyway, so nothing could ever wrap around.
 //!
 //! # Rounding
 //!
 //! * Q31: products are `i32 x i32 -> i64`; the two products of a complex
-//!   multiply are summed exactly in `i64`, then carried with 30 fractional
-//!   bits below the output LSB (`a << 30 ± (sum >> 1)` - the truncation is
-//!   `2^-30` LSB), and the stage output is rounded once, to nearest (ties
-//!   up), by the shift `30 + s`.
-//! * Q15: the same with `i16 x i16 -> i32` products and 14 fractional bits;
-//!   twiddles are the Q31 table entries rounded to Q15.
+//!   multiply are summed exactly in `i64` and kept with 28 fractional bits
+//!   below the output LSB (a truncation of `2^-28` LSB), the adds of the
+//!   butterfly are exact in `i64`, and each output is rounded once, to
+//!   nearest (ties up), by the shift `28 + s`, then saturated to `i32`.
+//! * Q15: the same with `i16 x i16 -> i32` products, 12 fractional bits and
+//!   `i32` adds; twiddles are the Q31 table entries rounded to Q15.
 //! * Split/merge pass of the real transforms: each product is truncated to
-//!   28 (Q31) or 12 (Q15) fractional bits before summing (the operands there
-//!   have one extra integer bit), then one rounding shift as above.
-//! * Butterflies with `w = 1` or `w = ∓i` round only when `s > 0`.
+//!   28 (Q31) or 12 (Q15) fractional bits before summing (its operands have
+//!   one extra integer bit), then one rounding shift as above.
+//! * Passes without multiplies (`w = 1`) round only when `s > 0`.
 //!
-//! So each stage adds at most one rounding (half an LSB) per output
-//! component, plus a twiddle quantisation of `2^-32` (Q31) or `2^-16` (Q15)
-//! relative; see the module tests for the measured end-to-end errors.
+//! So each pass adds one rounding (at most half an LSB) per output component,
+//! plus a twiddle quantisation of `2^-32` (Q31) or `2^-16` (Q15) relative;
+//! see the module tests for the measured end-to-end errors.
 
 use super::q::{CQ15, CQ31, Q15, Q31};
 use super::tables::{q15_from_q31, CIRCLE, QUARTER, QUARTER_SIN_Q31};
@@ -132,8 +150,15 @@ impl core::fmt::Display for FftError {
 
 /// Growth bounds in 16.16 fixed point (rounded up).
 const G_TWO: u64 = 2 << 16;
-/// `1 + sqrt(2)` = 2.41421356.. -> 158217.9 / 65536.
-const G_R2: u64 = 158_218;
+/// Real split/merge pass. With `Z[k] = a + ib`, `Z[N/2-k] = c + id` and the
+/// first-quadrant twiddle `cos - i sin` (`k <= N/4`), every output component
+/// is a sum like `(a (1 - sin) + c (1 + sin) + (b + d) cos) / 2`, so it is at
+/// most `M (1 + cos) <= 2 M` (likewise for the merge of the inverse).
+const G_SPLIT: u64 = 2 << 16;
+/// Radix-4 butterfly with unit twiddles.
+const G_FOUR: u64 = 4 << 16;
+/// Radix-4 butterfly: `1 + 3 sqrt(2)` = 5.2426407.. -> 343582.6 / 65536.
+const G_R4: u64 = 343_583;
 
 // ---------------------------------------------------------------------------
 // Per-format arithmetic
@@ -146,7 +171,7 @@ trait Arith: Copy {
     /// Real scalar of the same format.
     type Real: Copy;
     /// Twiddle component type.
-    type Tw: Copy;
+    type Tw: Copy + core::ops::Neg<Output = Self::Tw>;
     /// Largest positive raw component value.
     const LIMIT: u64;
 
@@ -158,16 +183,22 @@ trait Arith: Copy {
     fn absmax(self) -> u32;
     /// Exact left shift (saturating).
     fn shl_sat(self, k: u32) -> Self;
-    /// `(a + r(b), a - r(b)) / 2^s`, `r(b) = b` or `∓i b` (`ROT`; `-i` forward).
-    fn bf_unit<const INV: bool, const ROT: bool>(a: Self, b: Self, s: u32) -> (Self, Self);
-    /// `(a + t, a - t) / 2^s` with `t = r(w b)`, `w = c ∓ i sn` (`∓`: forward/inverse).
-    fn bf_tw<const INV: bool, const ROT: bool>(
-        a: Self,
-        b: Self,
-        c: Self::Tw,
-        sn: Self::Tw,
+    /// `(a + b, a - b) / 2^s` (radix-2 butterfly with `w = 1`).
+    fn bf_unit(a: Self, b: Self, s: u32) -> (Self, Self);
+    /// Radix-4 butterfly with all twiddles 1: `(s0 + s2, s1 ∓ i s3, s0 - s2,
+    /// s1 ± i s3) / 2^s` with `s0 = a + b`, `s1 = a - b`, `s2 = c + d`,
+    /// `s3 = c - d` (upper signs forward).
+    fn r4_unit<const INV: bool>(q: [Self; 4], s: u32) -> [Self; 4];
+    /// Radix-4 butterfly: as [`Arith::r4_unit`] with `b`, `c`, `d` first
+    /// multiplied by the twiddles `wb`, `wc`, `wd` (each `(cos, sin)`, used as
+    /// `cos ∓ i sin`).
+    fn r4<const INV: bool>(
+        q: [Self; 4],
+        wb: (Self::Tw, Self::Tw),
+        wc: (Self::Tw, Self::Tw),
+        wd: (Self::Tw, Self::Tw),
         s: u32,
-    ) -> (Self, Self);
+    ) -> [Self; 4];
     /// r2c split of bin pair `(k, M-k)`; `w = c - i sn = exp(-2 pi i k / N)`.
     fn split_fwd(zk: Self, zmk: Self, c: Self::Tw, sn: Self::Tw, s: u32) -> (Self, Self);
     /// c2r merge of bin pair `(k, M-k)`; same `c`, `sn` as [`Arith::split_fwd`].
@@ -180,17 +211,30 @@ trait Arith: Copy {
     fn conj_shift(z: Self, s: u32) -> Self;
 }
 
-/// Applies the optional `∓i` rotation: forward `-i (re, im) = (im, -re)`,
-/// inverse `+i (re, im) = (-im, re)`.
+/// The adds of a radix-4 butterfly on already twiddled operands `a, b, c, d`
+/// (as `(re, im)` pairs in any integer type): returns outputs 0..4 in the
+/// order `j, j + h, j + 2h, j + 3h`.
 #[inline(always)]
-fn rot<const INV: bool, const ROT: bool, T: core::ops::Neg<Output = T>>(re: T, im: T) -> (T, T) {
-    if !ROT {
-        (re, im)
-    } else if INV {
-        (-im, re)
+fn r4_combine<const INV: bool, T>(a: (T, T), b: (T, T), c: (T, T), d: (T, T)) -> [(T, T); 4]
+where
+    T: Copy + core::ops::Add<Output = T> + core::ops::Sub<Output = T>,
+{
+    let s0 = (a.0 + b.0, a.1 + b.1);
+    let s1 = (a.0 - b.0, a.1 - b.1);
+    let s2 = (c.0 + d.0, c.1 + d.1);
+    let s3 = (c.0 - d.0, c.1 - d.1);
+    // forward: y1 = s1 - i s3, y3 = s1 + i s3; inverse the other way round.
+    let (y1, y3) = if INV {
+        ((s1.0 - s3.1, s1.1 + s3.0), (s1.0 + s3.1, s1.1 - s3.0))
     } else {
-        (im, -re)
-    }
+        ((s1.0 + s3.1, s1.1 - s3.0), (s1.0 - s3.1, s1.1 + s3.0))
+    };
+    [
+        (s0.0 + s2.0, s0.1 + s2.1),
+        y1,
+        (s0.0 - s2.0, s0.1 - s2.1),
+        y3,
+    ]
 }
 
 /// `round(y / 2^sh)` (ties up) saturated to `i32`; `sh >= 1`.
@@ -207,12 +251,12 @@ fn rnd15(y: i32, sh: u32) -> i16 {
     v.clamp(i16::MIN as i32, i16::MAX as i32) as i16
 }
 
-/// Fractional bits kept below the LSB in the Q31 butterflies.
-const F31: u32 = 30;
+/// Fractional bits kept below the LSB in the Q31 radix-4 butterflies.
+const F31: u32 = 28;
 /// Fractional bits kept below the LSB in the Q31 split/merge pass.
 const FS31: u32 = 28;
-/// Fractional bits kept below the LSB in the Q15 butterflies.
-const F15: u32 = 14;
+/// Fractional bits kept below the LSB in the Q15 radix-4 butterflies.
+const F15: u32 = 12;
 /// Fractional bits kept below the LSB in the Q15 split/merge pass.
 const FS15: u32 = 12;
 
@@ -251,51 +295,62 @@ impl Arith for CQ31 {
         }
     }
     #[inline(always)]
-    fn bf_unit<const INV: bool, const ROT: bool>(a: Self, b: Self, s: u32) -> (Self, Self) {
-        let (tr, ti) = rot::<INV, ROT, i64>(b.re as i64, b.im as i64);
-        let (ar, ai) = (a.re as i64, a.im as i64);
+    fn bf_unit(a: Self, b: Self, s: u32) -> (Self, Self) {
+        let (ar, ai, br, bi) = (a.re as i64, a.im as i64, b.re as i64, b.im as i64);
         // 2v rounded by s + 1 == v rounded by s (and exactly v for s == 0).
         let sh = s + 1;
         (
             CQ31 {
-                re: rnd31((ar + tr) << 1, sh),
-                im: rnd31((ai + ti) << 1, sh),
+                re: rnd31((ar + br) << 1, sh),
+                im: rnd31((ai + bi) << 1, sh),
             },
             CQ31 {
-                re: rnd31((ar - tr) << 1, sh),
-                im: rnd31((ai - ti) << 1, sh),
+                re: rnd31((ar - br) << 1, sh),
+                im: rnd31((ai - bi) << 1, sh),
             },
         )
     }
     #[inline(always)]
-    fn bf_tw<const INV: bool, const ROT: bool>(
-        a: Self,
-        b: Self,
-        c: i32,
-        sn: i32,
+    fn r4_unit<const INV: bool>(q: [Self; 4], s: u32) -> [Self; 4] {
+        let w = |v: CQ31| ((v.re as i64) << 1, (v.im as i64) << 1);
+        let y = r4_combine::<INV, i64>(w(q[0]), w(q[1]), w(q[2]), w(q[3]));
+        y.map(|(r, i)| CQ31 {
+            re: rnd31(r, s + 1),
+            im: rnd31(i, s + 1),
+        })
+    }
+    #[inline(always)]
+    fn r4<const INV: bool>(
+        q: [Self; 4],
+        wb: (i32, i32),
+        wc: (i32, i32),
+        wd: (i32, i32),
         s: u32,
-    ) -> (Self, Self) {
-        let (br, bi, c, sn) = (b.re as i64, b.im as i64, c as i64, sn as i64);
-        // |b| components <= 2^31, |c|, |sn| < 2^31: each product < 2^62 and the
-        // sum of two < 2^63 - exact in i64.
-        let (pr, pi) = if INV {
-            (br * c - bi * sn, bi * c + br * sn)
-        } else {
-            (br * c + bi * sn, bi * c - br * sn)
-        };
-        let (tr, ti) = rot::<INV, ROT, i64>(pr >> (31 - F31), pi >> (31 - F31));
-        let (ar, ai) = ((a.re as i64) << F31, (a.im as i64) << F31);
-        let sh = F31 + s;
-        (
-            CQ31 {
-                re: rnd31(ar + tr, sh),
-                im: rnd31(ai + ti, sh),
-            },
-            CQ31 {
-                re: rnd31(ar - tr, sh),
-                im: rnd31(ai - ti, sh),
-            },
-        )
+    ) -> [Self; 4] {
+        // |components| <= 2^31, |cos|, |sin| < 2^31: each product < 2^62 and
+        // the sum of two < 2^63 - exact in i64; kept to F31 fractional bits.
+        #[inline(always)]
+        fn mul<const INV: bool>(b: CQ31, w: (i32, i32)) -> (i64, i64) {
+            let (br, bi, c, sn) = (b.re as i64, b.im as i64, w.0 as i64, w.1 as i64);
+            let (pr, pi) = if INV {
+                (br * c - bi * sn, bi * c + br * sn)
+            } else {
+                (br * c + bi * sn, bi * c - br * sn)
+            };
+            (pr >> (31 - F31), pi >> (31 - F31))
+        }
+        let a = ((q[0].re as i64) << F31, (q[0].im as i64) << F31);
+        // |a| <= 2^59, each twiddled term <= 2^60: every output < 2^62.
+        let y = r4_combine::<INV, i64>(
+            a,
+            mul::<INV>(q[1], wb),
+            mul::<INV>(q[2], wc),
+            mul::<INV>(q[3], wd),
+        );
+        y.map(|(r, i)| CQ31 {
+            re: rnd31(r, F31 + s),
+            im: rnd31(i, F31 + s),
+        })
     }
     #[inline(always)]
     fn split_fwd(zk: Self, zmk: Self, c: i32, sn: i32, s: u32) -> (Self, Self) {
@@ -412,50 +467,61 @@ impl Arith for CQ15 {
         }
     }
     #[inline(always)]
-    fn bf_unit<const INV: bool, const ROT: bool>(a: Self, b: Self, s: u32) -> (Self, Self) {
-        let (tr, ti) = rot::<INV, ROT, i32>(b.re as i32, b.im as i32);
-        let (ar, ai) = (a.re as i32, a.im as i32);
+    fn bf_unit(a: Self, b: Self, s: u32) -> (Self, Self) {
+        let (ar, ai, br, bi) = (a.re as i32, a.im as i32, b.re as i32, b.im as i32);
         let sh = s + 1;
         (
             CQ15 {
-                re: rnd15((ar + tr) << 1, sh),
-                im: rnd15((ai + ti) << 1, sh),
+                re: rnd15((ar + br) << 1, sh),
+                im: rnd15((ai + bi) << 1, sh),
             },
             CQ15 {
-                re: rnd15((ar - tr) << 1, sh),
-                im: rnd15((ai - ti) << 1, sh),
+                re: rnd15((ar - br) << 1, sh),
+                im: rnd15((ai - bi) << 1, sh),
             },
         )
     }
     #[inline(always)]
-    fn bf_tw<const INV: bool, const ROT: bool>(
-        a: Self,
-        b: Self,
-        c: i16,
-        sn: i16,
+    fn r4_unit<const INV: bool>(q: [Self; 4], s: u32) -> [Self; 4] {
+        let w = |v: CQ15| ((v.re as i32) << 1, (v.im as i32) << 1);
+        let y = r4_combine::<INV, i32>(w(q[0]), w(q[1]), w(q[2]), w(q[3]));
+        y.map(|(r, i)| CQ15 {
+            re: rnd15(r, s + 1),
+            im: rnd15(i, s + 1),
+        })
+    }
+    #[inline(always)]
+    fn r4<const INV: bool>(
+        q: [Self; 4],
+        wb: (i16, i16),
+        wc: (i16, i16),
+        wd: (i16, i16),
         s: u32,
-    ) -> (Self, Self) {
-        let (br, bi, c, sn) = (b.re as i32, b.im as i32, c as i32, sn as i32);
-        // |b| <= 2^15, |c|, |sn| <= 2^15 - 1: the sum of two products is
-        // below 2^31 - 2^16 - exact in i32.
-        let (pr, pi) = if INV {
-            (br * c - bi * sn, bi * c + br * sn)
-        } else {
-            (br * c + bi * sn, bi * c - br * sn)
-        };
-        let (tr, ti) = rot::<INV, ROT, i32>(pr >> (15 - F15), pi >> (15 - F15));
-        let (ar, ai) = ((a.re as i32) << F15, (a.im as i32) << F15);
-        let sh = F15 + s;
-        (
-            CQ15 {
-                re: rnd15(ar + tr, sh),
-                im: rnd15(ai + ti, sh),
-            },
-            CQ15 {
-                re: rnd15(ar - tr, sh),
-                im: rnd15(ai - ti, sh),
-            },
-        )
+    ) -> [Self; 4] {
+        // |components| <= 2^15, |cos|, |sin| <= 2^15 - 1: the sum of two
+        // products is below 2^31 - 2^16 - exact in i32; kept to F15 bits.
+        #[inline(always)]
+        fn mul<const INV: bool>(b: CQ15, w: (i16, i16)) -> (i32, i32) {
+            let (br, bi, c, sn) = (b.re as i32, b.im as i32, w.0 as i32, w.1 as i32);
+            let (pr, pi) = if INV {
+                (br * c - bi * sn, bi * c + br * sn)
+            } else {
+                (br * c + bi * sn, bi * c - br * sn)
+            };
+            (pr >> (15 - F15), pi >> (15 - F15))
+        }
+        let a = ((q[0].re as i32) << F15, (q[0].im as i32) << F15);
+        // |a| <= 2^27, each twiddled term <= 2^28: every output < 2^30.
+        let y = r4_combine::<INV, i32>(
+            a,
+            mul::<INV>(q[1], wb),
+            mul::<INV>(q[2], wc),
+            mul::<INV>(q[3], wd),
+        );
+        y.map(|(r, i)| CQ15 {
+            re: rnd15(r, F15 + s),
+            im: rnd15(i, F15 + s),
+        })
     }
     #[inline(always)]
     fn split_fwd(zk: Self, zmk: Self, c: i16, sn: i16, s: u32) -> (Self, Self) {
@@ -537,11 +603,13 @@ impl Arith for CQ15 {
 // Block scaling
 // ---------------------------------------------------------------------------
 
-/// Upper bound (with a 2-LSB margin for twiddle rounding) of the largest
-/// component a stage with growth `g` (16.16) can produce from max `m`.
+/// Upper bound of the largest component a pass with growth `g` (16.16,
+/// rounded up) can produce from a block whose largest component is `m`.
+/// The 4-LSB margin covers the twiddle rounding: three Q15 twiddles up to
+/// `0.71 * 2^-15` longer than 1 on operands of `sqrt 2 * 2^15` add < 3.1 LSB.
 #[inline]
 fn need(m: u64, g: u64) -> u64 {
-    ((m * g + 0xFFFF) >> 16) + 2
+    ((m * g + 0xFFFF) >> 16) + 4
 }
 
 /// Whether values bounded by `n` stay within `limit` after a rounding right
@@ -608,12 +676,29 @@ fn bit_reverse<T>(buf: &mut [T]) {
     }
 }
 
-/// First radix-2 stage: `w = 1` only.
+/// `(cos, sin)` of `2 pi idx / 4096` for any `idx` (taken mod 4096), from
+/// the quarter-wave table. Magnitudes are converted to the format first and
+/// the signs applied after, so a Q15 twiddle never reaches `-32768`.
+#[inline(always)]
+fn cos_sin<T: Arith>(idx: usize) -> (T::Tw, T::Tw) {
+    let r = idx & (QUARTER - 1);
+    let sn = T::tw(QUARTER_SIN_Q31[r]);
+    let c = T::tw(QUARTER_SIN_Q31[QUARTER - r]);
+    match (idx / QUARTER) & 3 {
+        0 => (c, sn),
+        1 => (-sn, c),
+        2 => (-c, -sn),
+        _ => (sn, -c),
+    }
+}
+
+/// Radix-2 stage with half-span 1 (`w = 1` only), used first when
+/// `log2 N` is odd.
 fn stage_first<T: Arith>(buf: &mut [T], s: u32) -> u32 {
     let mut m = 0u32;
     for pair in buf.chunks_exact_mut(2) {
         if let [a, b] = pair {
-            let (x, y) = T::bf_unit::<false, false>(*a, *b, s);
+            let (x, y) = T::bf_unit(*a, *b, s);
             m = m.max(x.absmax()).max(y.absmax());
             *a = x;
             *b = y;
@@ -622,54 +707,56 @@ fn stage_first<T: Arith>(buf: &mut [T], s: u32) -> u32 {
     m
 }
 
-/// One radix-2 stage with half-span `h >= 2` (groups of `2h`). Returns the
-/// largest output component.
-fn stage<T: Arith, const INV: bool>(buf: &mut [T], h: usize, s: u32) -> u32 {
-    let half = h / 2;
-    // Twiddle j (j < half) is exp(∓2 pi i j / (2h)), table index j * step.
-    let step = (QUARTER / half).max(1);
+/// One radix-4 pass: groups of `4h`, butterflies on elements
+/// `j, j + h, j + 2h, j + 3h` (the bit-reversed order of two fused radix-2
+/// stages), twiddles `w^2j, w^j, w^3j` for operands 1, 2, 3 with
+/// `w = exp(∓2 pi i / 4h)`. Returns the largest output component.
+fn stage_r4<T: Arith, const INV: bool>(buf: &mut [T], h: usize, s: u32) -> u32 {
+    // Table steps per unit of j: 4096 / (4h).
+    let step = QUARTER / h;
     let mut m = 0u32;
-    for grp in buf.chunks_exact_mut(2 * h) {
-        let (lo, hi) = grp.split_at_mut(h);
-        let (lo0, lo1) = lo.split_at_mut(half);
-        let (hi0, hi1) = hi.split_at_mut(half);
-        let mut it = lo0
+    for grp in buf.chunks_exact_mut(4 * h) {
+        let (q0, rest) = grp.split_at_mut(h);
+        let (q1, rest) = rest.split_at_mut(h);
+        let (q2, q3) = rest.split_at_mut(h);
+        let mut it = q0
             .iter_mut()
-            .zip(hi0.iter_mut())
-            .zip(lo1.iter_mut().zip(hi1.iter_mut()));
-        // j = 0: w = 1 and w = ∓i, exact.
-        if let Some(((a0, b0), (a1, b1))) = it.next() {
-            let (x0, y0) = T::bf_unit::<INV, false>(*a0, *b0, s);
-            let (x1, y1) = T::bf_unit::<INV, true>(*a1, *b1, s);
-            m = m
-                .max(x0.absmax())
-                .max(y0.absmax())
-                .max(x1.absmax())
-                .max(y1.absmax());
-            *a0 = x0;
-            *b0 = y0;
-            *a1 = x1;
-            *b1 = y1;
+            .zip(q1.iter_mut())
+            .zip(q2.iter_mut().zip(q3.iter_mut()));
+        if let Some(((a, b), (c, d))) = it.next() {
+            let y = T::r4_unit::<INV>([*a, *b, *c, *d], s);
+            for v in &y {
+                m = m.max(v.absmax());
+            }
+            [*a, *b, *c, *d] = y;
         }
-        // sin(j step) = T[j step], cos(j step) = T[1024 - j step].
-        let sines = QUARTER_SIN_Q31.iter().step_by(step).skip(1);
-        let cosines = QUARTER_SIN_Q31.iter().rev().step_by(step).skip(1);
-        for (((a0, b0), (a1, b1)), (&sn, &c)) in it.zip(sines.zip(cosines)) {
-            let (c, sn) = (T::tw(c), T::tw(sn));
-            let (x0, y0) = T::bf_tw::<INV, false>(*a0, *b0, c, sn, s);
-            let (x1, y1) = T::bf_tw::<INV, true>(*a1, *b1, c, sn, s);
-            m = m
-                .max(x0.absmax())
-                .max(y0.absmax())
-                .max(x1.absmax())
-                .max(y1.absmax());
-            *a0 = x0;
-            *b0 = y0;
-            *a1 = x1;
-            *b1 = y1;
+        let mut i1 = 0;
+        for ((a, b), (c, d)) in it {
+            i1 += step;
+            let y = T::r4::<INV>(
+                [*a, *b, *c, *d],
+                cos_sin::<T>(2 * i1),
+                cos_sin::<T>(i1),
+                cos_sin::<T>(3 * i1),
+                s,
+            );
+            for v in &y {
+                m = m.max(v.absmax());
+            }
+            [*a, *b, *c, *d] = y;
         }
     }
     m
+}
+
+/// Growth bound of the radix-4 pass with quarter-span `h`: only the first
+/// pass (`h == 1`) has unit twiddles alone.
+fn r4_growth(h: usize) -> u64 {
+    if h == 1 {
+        G_FOUR
+    } else {
+        G_R4
+    }
 }
 
 /// Unnormalised in-place FFT of a power-of-two length `1..=4096` (checked by
@@ -680,16 +767,17 @@ fn fft_core<T: Arith, const INV: bool>(buf: &mut [T]) -> (i32, u32) {
     let mut m = absmax_of(buf);
     let mut exp = 0i32;
     let mut h = 1usize;
-    while h < n {
-        let g = if h <= 2 { G_TWO } else { G_R2 };
-        let (k, s, _) = prepare(buf, m, g);
+    if n.trailing_zeros() % 2 == 1 {
+        let (k, s, _) = prepare(buf, m, G_TWO);
         exp += s as i32 - k as i32;
-        m = if h == 1 {
-            stage_first(buf, s)
-        } else {
-            stage::<T, INV>(buf, h, s)
-        };
-        h <<= 1;
+        m = stage_first(buf, s);
+        h = 2;
+    }
+    while h < n {
+        let (k, s, _) = prepare(buf, m, r4_growth(h));
+        exp += s as i32 - k as i32;
+        m = stage_r4::<T, INV>(buf, h, s);
+        h <<= 2;
     }
     (exp, m)
 }
@@ -740,7 +828,7 @@ fn rfft_generic<T: Arith>(input: &[T::Real], output: &mut [T]) -> Result<i32, Ff
         }
     }
     let (e, m) = fft_core::<T, false>(body);
-    let (k, s, _) = prepare(body, m, G_R2);
+    let (k, s, _) = prepare(body, m, G_SPLIT);
     split_forward(output, n, s);
     Ok(e + s as i32 - k as i32)
 }
@@ -819,7 +907,7 @@ fn irfft_generic<T: Arith>(spectrum: &mut [T], output: &mut [T::Real]) -> Result
         *v = v.real_part();
     }
     let m = absmax_of(spectrum);
-    let (k, s, _) = prepare(spectrum, m, G_R2);
+    let (k, s, _) = prepare(spectrum, m, G_SPLIT);
     split_inverse(spectrum, n, s);
     let (body, _) = spectrum.split_at_mut(half);
     let (e, _) = fft_core::<T, true>(body);
@@ -880,4 +968,149 @@ pub fn irfft_q31(spectrum: &mut [CQ31], output: &mut [Q31]) -> Result<i32, FftEr
 /// `x[n] = output[n] * 2^e`.
 pub fn irfft_q15(spectrum: &mut [CQ15], output: &mut [Q15]) -> Result<i32, FftError> {
     irfft_generic(spectrum, output)
+}
+
+#[cfg(test)]
+mod tests {
+    //! Pass-level worst cases: operands aligned with their twiddles so that
+    //! an output reaches the growth bound. An underestimated bound shows up
+    //! here as saturation (a mismatch with the exact value), even though
+    //! random data would never reach it.
+    extern crate std;
+    use super::*;
+    use std::vec::Vec;
+
+    /// Raw twiddle `(cos, sin)` of table index `idx` as f64 codes.
+    fn tw_f64<T: Arith>(idx: usize) -> (f64, f64)
+    where
+        T::Tw: Into<i32>,
+    {
+        let (c, s) = cos_sin::<T>(idx);
+        (c.into() as f64, s.into() as f64)
+    }
+
+    fn sign(v: f64) -> i64 {
+        if v < 0.0 {
+            -1
+        } else {
+            1
+        }
+    }
+
+    /// Radix-4 pass of span 4h on one group built so that output 0 of the
+    /// butterfly `j` has the largest possible real part, with the growth
+    /// bound the transform uses for that pass. Returns (exact, got * 2^s).
+    fn worst_r4<T: Arith>(
+        h: usize,
+        j: usize,
+        m: i64,
+        mk: impl Fn(i64, i64) -> T,
+        re: impl Fn(&T) -> i64,
+        one: f64,
+    ) -> (f64, f64)
+    where
+        T::Tw: Into<i32>,
+    {
+        let mut buf: Vec<T> = (0..4 * h).map(|_| mk(0, 0)).collect();
+        let step = QUARTER / h;
+        let i1 = j * step;
+        // Forward twiddle applied to operand p: w_p = cos - i sin, so
+        // Re(w_p q) = cos q.re + sin q.im: pick q's signs to match.
+        let mut exact = m as f64;
+        buf[j] = mk(m, m);
+        for (p, idx) in [(1usize, 2 * i1), (2, i1), (3, 3 * i1)] {
+            // j = 0 is the exact unit butterfly.
+            let (c, s) = if j == 0 { (one, 0.0) } else { tw_f64::<T>(idx) };
+            let q = (m * sign(c), m * sign(s));
+            buf[j + p * h] = mk(q.0, q.1);
+            exact += (c * q.0 as f64 + s * q.1 as f64) / one;
+        }
+        let mx = absmax_of(&buf);
+        let (k, s, _) = prepare(&mut buf, mx, r4_growth(h));
+        assert_eq!(k, 0);
+        stage_r4::<T, false>(&mut buf, h, s);
+        (exact, re(&buf[j]) as f64 * 2f64.powi(s as i32))
+    }
+
+    #[test]
+    fn radix4_worst_case_alignment_does_not_saturate() {
+        for h in [1usize, 2, 4, 16, 64, 256, 1024] {
+            for j in [0, 1, h / 4, h / 3, h / 2, h - 1] {
+                if j >= h {
+                    continue;
+                }
+                // Full scale, just below (the shift choice is tight there),
+                // and 90% / 80% of it.
+                for frac in [1.0, 0.0, 0.9, 0.8] {
+                    let m31 = if frac == 0.0 {
+                        i32::MAX as i64 - 2
+                    } else {
+                        (i32::MAX as f64 * frac) as i64
+                    };
+                    let (want, got) = worst_r4::<CQ31>(
+                        h,
+                        j,
+                        m31,
+                        |a, b| CQ31::new(a as i32, b as i32),
+                        |v| v.re as i64,
+                        2f64.powi(31),
+                    );
+                    assert!((want - got).abs() <= 8.0, "Q31 h={h} j={j}: {want} {got}");
+                    let m15 = if frac == 0.0 {
+                        i16::MAX as i64 - 2
+                    } else {
+                        (i16::MAX as f64 * frac) as i64
+                    };
+                    let (want, got) = worst_r4::<CQ15>(
+                        h,
+                        j,
+                        m15,
+                        |a, b| CQ15::new(a as i16, b as i16),
+                        |v| v.re as i64,
+                        2f64.powi(15),
+                    );
+                    assert!((want - got).abs() <= 8.0, "Q15 h={h} j={j}: {want} {got}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn split_worst_case_alignment_does_not_saturate() {
+        // 2 Re X[1] = a (1 - sin) + c (1 + sin) + (b + d) cos with all four
+        // at +M: close to 4 M, the growth bound of the split pass. Several M
+        // so that both "shift" and "no shift" decisions are exercised.
+        for n in [16usize, 256, 4096] {
+            let half = n / 2;
+            let th = 2.0 * core::f64::consts::PI / n as f64;
+            for frac in [1.0, 0.9, 0.75, 0.6] {
+                let mut buf = std::vec![CQ31::ZERO; half + 1];
+                let mx = (i32::MAX as f64 * frac) as i32;
+                buf[1] = CQ31::new(mx, mx);
+                buf[half - 1] = CQ31::new(mx, mx);
+                let (k, s, _) = prepare(&mut buf[..half], mx as u32, G_SPLIT);
+                assert_eq!(k, 0);
+                split_forward(&mut buf, n, s);
+                let m = mx as f64;
+                let want = (m * (1.0 - th.sin()) + m * (1.0 + th.sin()) + 2.0 * m * th.cos()) / 2.0;
+                let got = buf[1].re as f64 * 2f64.powi(s as i32);
+                assert!(
+                    (want - got).abs() <= 4.0 + want * 1e-9,
+                    "n={n}: {want} {got}"
+                );
+                // The c2r merge: 2 Re Z[1] = a (1 - sin) + c (1 + sin)
+                // - (b + d) cos, largest with X[1] = X[N/2 - 1] = q - i q.
+                let mut spec = std::vec![CQ15::ZERO; half + 1];
+                let q = (i16::MAX as f64 * frac) as i16;
+                spec[1] = CQ15::new(q, -q);
+                spec[half - 1] = CQ15::new(q, -q);
+                let (k, s, _) = prepare(&mut spec, q as u32, G_SPLIT);
+                assert_eq!(k, 0);
+                split_inverse(&mut spec, n, s);
+                let got = spec[1].re as f64 * 2f64.powi(s as i32);
+                let want = q as f64 * (1.0 + th.cos());
+                assert!((got - want).abs() <= 4.0, "n={n}: {want} {got}");
+            }
+        }
+    }
 }

@@ -4,7 +4,8 @@
 //! * [`q`]: the scalar and complex Q types ([`Q15`], [`Q31`], [`CQ15`],
 //!   [`CQ31`]: value = raw / 2^15 or raw / 2^31) and their saturating
 //!   conversions from and to `f32` (for the system boundary only).
-//! * [`fft`]: in-place radix-2 complex FFTs of every power-of-two size
+//! * [`fft`]: in-place radix-4 (plus one radix-2 pass for odd powers)
+//!   complex FFTs of every power-of-two size
 //!   `2..=4096` ([`fft_q31`], [`fft_q15`]), real-input forward transforms
 //!   producing the `N/2 + 1` bins of the Hermitian half spectrum
 //!   ([`rfft_q31`], [`rfft_q15`]) and their complex-to-real inverses
