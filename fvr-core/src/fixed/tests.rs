@@ -443,7 +443,7 @@ fn accuracy_report() {
 /// error per radix-2 stage (plus one), i.e. `2 (log2 n + 1) 2^-31` for Q31
 /// and `2 (log2 n + 1) 2^-15` for Q15. The measured errors (see
 /// `accuracy_report`) are 2-4x below it: for random full-scale data at
-/// n = 4096, 4.5e-9 (Q31) and 2.7e-4 (Q15) against bounds of 1.2e-8 and
+/// n = 4096, 4.3e-9 (Q31) and 2.9e-4 (Q15) against bounds of 1.2e-8 and
 /// 7.9e-4.
 fn bound(fmt: Fmt, n: usize) -> f64 {
     let lsb = match fmt {
