@@ -21,6 +21,7 @@
 pub mod camera;
 pub mod error;
 pub mod fft;
+pub mod fixed;
 pub mod image;
 pub mod kernel;
 pub mod phantom;
