@@ -9,7 +9,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use fvr_core::image::synthesize;
 use fvr_core::phantom::{closed_form_image, demo_blobs, sample};
 use fvr_core::slice::{extract, slice_len};
-use fvr_core::{prepare, Background, Camera, ImageSize, Plan, PlanRequest, View};
+use fvr_core::{prepare, Background, Camera, DepthCue, ImageSize, Plan, PlanRequest, View};
 use num_complex::Complex32;
 use std::hint::black_box;
 
@@ -71,9 +71,9 @@ fn stages(c: &mut Criterion) {
                 &mut scratch,
             )
             .unwrap();
-            extract(&spectrum, &cam, &mut ws).unwrap();
+            extract(&spectrum, &cam, plan.axis_tables(), |v, _| *v, &mut ws).unwrap();
             let slice: Vec<Complex32> = ws[..slice_len(cam.lu, cam.lv)].to_vec();
-            synthesize(&cam, dims, 0.0, &mut ws, &mut img).unwrap();
+            synthesize(&cam, dims, 0.0, &DepthCue::None, &mut ws, &mut img).unwrap();
             eprintln!(
                 "config n={n} eps={eps:e}: kernel {} w={} beta={:.2} sigma={:.2} grid {:?} slice {}x{} | est {:.2e} measured {:.2e} vs closed form | spectrum {} B, prepare scratch {} B, workspace {} B, image {} B",
                 plan.kernel().family.name(),
@@ -91,7 +91,16 @@ fn stages(c: &mut Criterion) {
                 mem.image_bytes()
             );
             group.bench_function(BenchmarkId::new("slice", &id), |b| {
-                b.iter(|| extract(&spectrum, &cam, black_box(&mut ws)).unwrap())
+                b.iter(|| {
+                    extract(
+                        &spectrum,
+                        &cam,
+                        plan.axis_tables(),
+                        |v, _| *v,
+                        black_box(&mut ws),
+                    )
+                    .unwrap()
+                })
             });
             group.bench_function(BenchmarkId::new("image", &id), |b| {
                 b.iter_batched_ref(
@@ -100,7 +109,7 @@ fn stages(c: &mut Criterion) {
                         w[..slice.len()].copy_from_slice(&slice);
                         w
                     },
-                    |w| synthesize(&cam, dims, 0.0, w, &mut img).unwrap(),
+                    |w| synthesize(&cam, dims, 0.0, &DepthCue::None, w, &mut img).unwrap(),
                     criterion::BatchSize::LargeInput,
                 )
             });

@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use fvr_core::{prepare, render, Background, Camera, ImageSize, Plan, PlanRequest, View};
+use fvr_core::{prepare, render_plain, Background, Camera, ImageSize, Plan, PlanRequest, View};
 use num_complex::Complex32;
 
 const TOLERANCES: [f64; 5] = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5];
@@ -22,7 +22,7 @@ fn render_with(
     let mem = plan.memory_for_view(view, size).unwrap();
     let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
     let mut img = vec![0.0f32; size.width * size.height];
-    render(&spectrum, view, size, &mut img, &mut ws).unwrap();
+    render_plain(&spectrum, view, size, &mut img, &mut ws).unwrap();
     img
 }
 

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use fvr_core::error::Buffer;
 use fvr_core::{
-    prepare, render, Background, Camera, Error, ImageSize, KernelChoice, KernelFamily, Plan,
+    prepare, render_plain, Background, Camera, Error, ImageSize, KernelChoice, KernelFamily, Plan,
     PlanRequest, View,
 };
 use num_complex::Complex32;
@@ -29,7 +29,7 @@ fn render_one(
     let mut ws =
         vec![Complex32::new(0.0, 0.0); plan.memory_for_view(view, size).unwrap().workspace];
     let mut image = vec![0.0f32; size.width * size.height];
-    render(&spectrum, view, size, &mut image, &mut ws).unwrap();
+    render_plain(&spectrum, view, size, &mut image, &mut ws).unwrap();
     Rendered {
         image,
         background: spectrum.background(),
@@ -363,7 +363,7 @@ fn bad_input_is_an_error_not_a_panic() {
     let mut ws = vec![Complex32::new(0.0, 0.0); need.workspace];
     let mut img = vec![0.0f32; 256];
     assert!(matches!(
-        render(&spectrum, &view, size, &mut img[..255], &mut ws),
+        render_plain(&spectrum, &view, size, &mut img[..255], &mut ws),
         Err(Error::BufferSize {
             buffer: Buffer::Image,
             ..
@@ -371,7 +371,7 @@ fn bad_input_is_an_error_not_a_panic() {
     ));
     let n = ws.len();
     assert!(matches!(
-        render(&spectrum, &view, size, &mut img, &mut ws[..n - 1]),
+        render_plain(&spectrum, &view, size, &mut img, &mut ws[..n - 1]),
         Err(Error::BufferSize {
             buffer: Buffer::Workspace,
             ..
@@ -388,11 +388,11 @@ fn bad_input_is_an_error_not_a_panic() {
         height: 4,
     };
     assert!(matches!(
-        render(&spectrum, &view, zero, &mut img, &mut ws),
+        render_plain(&spectrum, &view, zero, &mut img, &mut ws),
         Err(Error::InvalidImageSize { .. })
     ));
     assert_eq!(
-        render(&spectrum, &View::along([0.0; 3]), size, &mut img, &mut ws).unwrap_err(),
+        render_plain(&spectrum, &View::along([0.0; 3]), size, &mut img, &mut ws).unwrap_err(),
         Error::InvalidView
     );
     let parallel = View {
@@ -400,7 +400,7 @@ fn bad_input_is_an_error_not_a_panic() {
         up: [0.0, -1.0, 0.0],
     };
     assert_eq!(
-        render(&spectrum, &parallel, size, &mut img, &mut ws).unwrap_err(),
+        render_plain(&spectrum, &parallel, size, &mut img, &mut ws).unwrap_err(),
         Error::UpParallelToView
     );
     let huge = ImageSize {
@@ -408,7 +408,7 @@ fn bad_input_is_an_error_not_a_panic() {
         height: 4,
     };
     assert!(matches!(
-        render(&spectrum, &view, huge, &mut img, &mut ws),
+        render_plain(&spectrum, &view, huge, &mut img, &mut ws),
         Err(Error::InvalidImageSize { .. })
     ));
 }

@@ -15,6 +15,7 @@
 //! complex-to-real FFT per image row, only for the rows the image keeps.
 
 use crate::camera::{box_chord, Camera};
+use crate::cue::DepthCue;
 use crate::error::{Buffer, Error};
 use crate::fft;
 use crate::slice::{row_frequency, slice_len};
@@ -27,11 +28,12 @@ pub const fn workspace_len(lu: usize, lv: usize) -> usize {
 }
 
 /// Turns the slice at the front of `workspace` into the image, adding `background` times the
-/// chord length through the volume's box of `dims`.
+/// cue-weighted chord `integral w(t) dt` through the volume's box of `dims`.
 pub fn synthesize(
     camera: &Camera,
     dims: [usize; 3],
     background: f32,
+    cue: &DepthCue,
     workspace: &mut [Complex32],
     image: &mut [f32],
 ) -> Result<(), Error> {
@@ -94,7 +96,7 @@ pub fn synthesize(
     }
 
     if background != 0.0 {
-        add_box_term(camera, dims, background, image);
+        add_box_term(camera, dims, background, cue, image);
     }
     Ok(())
 }
@@ -165,13 +167,14 @@ fn symmetrise(slice: &mut [Complex32], lu: usize, lv: usize) {
     slice[nyq * cols + hr] = Complex32::new(corner, 0.0);
 }
 
-/// Adds `c` times the chord length of each pixel's ray through the box (faces at +-n/2).
-fn add_box_term(camera: &Camera, dims: [usize; 3], c: f32, image: &mut [f32]) {
+/// Adds `c integral_{t0}^{t1} w(t) dt` over each pixel's chord through the box (faces at
+/// +-n/2).
+fn add_box_term(camera: &Camera, dims: [usize; 3], c: f32, cue: &DepthCue, image: &mut [f32]) {
     let w = camera.size.width;
     for (i, px) in image.iter_mut().enumerate().take(w * camera.size.height) {
         let b = camera.pixel(i / w, i % w);
         if let Some((t0, t1)) = box_chord(b, camera.dir, dims) {
-            *px += c * (t1 - t0) as f32;
+            *px += (c as f64 * cue.integral(t0, t1)) as f32;
         }
     }
 }

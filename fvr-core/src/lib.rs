@@ -19,6 +19,7 @@
 //! No allocation, no panics on bad input: every entry point returns [`Error`].
 
 pub mod camera;
+pub mod cue;
 pub mod error;
 pub mod fft;
 pub mod fixed;
@@ -32,9 +33,10 @@ pub mod slice;
 pub mod spectrum;
 
 pub use camera::{Camera, ImageSize, View};
+pub use cue::{DepthCue, Light};
 pub use error::Error;
 pub use kernel::{KernelFamily, KernelShape};
 pub use plan::{ErrorEstimate, KernelChoice, Memory, Plan, PlanRequest};
 pub use prepare::{prepare, Background};
-pub use render::render;
+pub use render::{render, render_plain, Frame, FrameReport};
 pub use spectrum::Spectrum;

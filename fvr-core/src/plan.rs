@@ -18,7 +18,10 @@
 
 use crate::camera::{grid_len, Camera, ImageSize, View};
 use crate::error::Error;
-use crate::kernel::table::{KernelTable, KernelTransform, MAX_WIDTH};
+use crate::kernel::deapod::Deapodization;
+use crate::kernel::least_squares::AxisSystem;
+use crate::kernel::table::{KernelTable, MAX_WIDTH};
+use crate::kernel::view::ComplexTable;
 use crate::kernel::{KernelFamily, KernelShape};
 use num_complex::Complex64;
 
@@ -40,6 +43,16 @@ pub enum KernelChoice {
     Fixed(KernelShape),
 }
 
+/// How the per-tap interpolation weights are obtained.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Weights {
+    /// Least-squares optimal weights for the kernel's deapodization, per axis and per view
+    /// ([`crate::kernel::least_squares`]); about ten times more accurate at the same width.
+    LeastSquares,
+    /// The kernel's own values (and, for the exponential cue, their analytic continuation).
+    Kernel,
+}
+
 /// What the caller asks of the planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanRequest {
@@ -53,6 +66,12 @@ pub struct PlanRequest {
     /// Accept a plan whose estimate misses the tolerance (the best reachable), instead of an
     /// error. The plan's estimate says what was reached.
     pub best_effort: bool,
+    /// The strongest exponential depth cue (extinction R per voxel) the plan must serve within
+    /// the tolerance; 0 for plain views only. The kernel is chosen for it, since its error grows
+    /// with R (DESIGN section 4). Views with a larger R are checked one by one.
+    pub max_extinction: f64,
+    /// How the interpolation weights are obtained (least squares by default).
+    pub weights: Weights,
 }
 
 impl Default for PlanRequest {
@@ -62,6 +81,8 @@ impl Default for PlanRequest {
             sigma: DEFAULT_SIGMA,
             kernel: KernelChoice::Auto,
             best_effort: false,
+            max_extinction: 0.0,
+            weights: Weights::LeastSquares,
         }
     }
 }
@@ -79,16 +100,32 @@ impl PlanRequest {
 /// The planner's estimate of the relative L2 error of an image.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ErrorEstimate {
-    /// Kernel (aliasing and truncation) error, measured on the three axes.
+    /// Kernel (aliasing and truncation) error of a plain view, measured on the three axes.
     pub kernel: f64,
-    /// f32 roundoff floor.
+    /// f32 roundoff floor of a plain view.
     pub roundoff: f64,
+    /// Kernel error of an exponentially cued view at the plan's `max_extinction`, worst over
+    /// view directions (equal to `kernel` when that is 0).
+    pub cue_kernel: f64,
+    /// f32 roundoff of that cued view (its complex weights cancel more).
+    pub cue_roundoff: f64,
 }
 
 impl ErrorEstimate {
-    /// Kernel and roundoff error added in quadrature.
+    /// The worse of a plain view and a view cued at `max_extinction`, kernel and roundoff added
+    /// in quadrature.
     pub fn total(&self) -> f64 {
+        self.plain().max(self.cued())
+    }
+
+    /// A plain view's estimate.
+    pub fn plain(&self) -> f64 {
         libm::sqrt(self.kernel * self.kernel + self.roundoff * self.roundoff)
+    }
+
+    /// An exponentially cued view's estimate at the plan's `max_extinction`.
+    pub fn cued(&self) -> f64 {
+        libm::sqrt(self.cue_kernel * self.cue_kernel + self.cue_roundoff * self.cue_roundoff)
     }
 }
 
@@ -139,8 +176,18 @@ pub struct Plan {
     grid: [usize; 3],
     shape: KernelShape,
     table: KernelTable,
+    deapod: Deapodization,
+    weights: Weights,
+    axis_tables: [KernelTable; 3],
+    /// Least-squares weights only: per axis, the largest |R V_d| each width serves within the
+    /// per-axis share of the tolerance (0 where a width was not examined).
+    cue_reach: [[f64; MAX_WIDTH + 1]; 3],
+    /// The share of the tolerance each cued axis may use.
+    cue_share: f64,
     estimate: ErrorEstimate,
     tolerance: f64,
+    max_extinction: f64,
+    best_effort: bool,
 }
 
 /// Columns stored per row of the Hermitian half spectrum.
@@ -189,19 +236,60 @@ impl Plan {
         if spectrum_len.is_none() {
             return Err(Error::InvalidDims { dims });
         }
-        let roundoff = F32_FLOOR;
+        let r_max = request.max_extinction;
+        if !(r_max.is_finite() && r_max >= 0.0) {
+            return Err(Error::InvalidCue);
+        }
+        let weights = if classic {
+            Weights::Kernel
+        } else {
+            request.weights
+        };
         let candidate = |shape: KernelShape| -> Result<Plan, Error> {
             let fit_target = (eps * 0.02).max(2e-8);
             let (table, _) = KernelTable::fit_to(&shape, fit_target)?;
-            let kernel = kernel_error(&table, !shape.family.is_classic(), dims, grid);
-            Ok(Plan {
+            let deapod = if shape.family.is_classic() {
+                Deapodization::none()
+            } else {
+                Deapodization::new(&table.transform())
+            };
+            let mut axis_tables = [table; 3];
+            if weights == Weights::LeastSquares {
+                for d in 0..3 {
+                    axis_tables[d] =
+                        match (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
+                            Some(same) => axis_tables[same],
+                            None => AxisSystem::new(shape.width, dims[d], grid[d], &deapod)?
+                                .real_table(table.degree(), fit_target),
+                        };
+                }
+            }
+            let mut plan = Plan {
                 dims,
                 grid,
                 shape,
                 table,
-                estimate: ErrorEstimate { kernel, roundoff },
+                deapod,
+                weights,
+                axis_tables,
+                cue_reach: [[0.0; MAX_WIDTH + 1]; 3],
+                cue_share: 1.0 / 3.0,
+                estimate: ErrorEstimate {
+                    kernel: 0.0,
+                    roundoff: 0.0,
+                    cue_kernel: 0.0,
+                    cue_roundoff: 0.0,
+                },
                 tolerance: eps,
-            })
+                max_extinction: r_max,
+                best_effort: request.best_effort,
+            };
+            plan.estimate = plan.estimate_errors()?;
+            if weights == Weights::Kernel && r_max > 0.0 {
+                // The continued kernel has phi's width: the cue constrains the search.
+                plan.estimate_cue(fit_target)?;
+            }
+            Ok(plan)
         };
         let plan = match request.kernel {
             KernelChoice::Fixed(shape) => candidate(shape)?,
@@ -218,6 +306,45 @@ impl Plan {
                 best.ok_or(Error::InvalidKernel)?
             }
         };
+        let mut plan = plan;
+        let fixed = matches!(request.kernel, KernelChoice::Fixed(_));
+        if plan.weights == Weights::LeastSquares && r_max > 0.0 && fixed {
+            plan = plan.with_cue_widths()?;
+        } else if plan.weights == Weights::LeastSquares && r_max > 0.0 {
+            // A wider base kernel costs plain views taps but lets cued ones widen less: keep the
+            // base width whose worst cued view (along an axis, or the diagonal) is cheapest.
+            let mut best: Option<(usize, Plan)> = None;
+            let base = plan.shape;
+            for width in base.width..=(base.width + 3).min(MAX_WIDTH) {
+                let trial = if width == base.width {
+                    plan
+                } else {
+                    tune_beta(
+                        base.family,
+                        width,
+                        default_beta(width, sigma_eff(dims, grid)),
+                        &candidate,
+                    )?
+                };
+                if trial.estimate.plain() > eps {
+                    continue;
+                }
+                let Ok(trial) = trial.with_cue_widths() else {
+                    continue;
+                };
+                if trial.estimate.cued() > eps {
+                    continue;
+                }
+                let cost = trial.worst_cued_taps();
+                if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                    best = Some((cost, trial));
+                }
+            }
+            plan = match best {
+                Some((_, p)) => p,
+                None => plan.with_cue_widths()?,
+            };
+        }
         let total = plan.estimate.total();
         if total > eps && !request.best_effort {
             return Err(Error::ToleranceUnreachable {
@@ -259,6 +386,298 @@ impl Plan {
     /// The tolerance asked for.
     pub fn tolerance(&self) -> f64 {
         self.tolerance
+    }
+    /// The strongest exponential cue the plan was chosen for.
+    pub fn max_extinction(&self) -> f64 {
+        self.max_extinction
+    }
+    /// Whether estimates above the tolerance are accepted.
+    pub fn best_effort(&self) -> bool {
+        self.best_effort
+    }
+
+    /// The estimated error of one exponentially cued view along `dir` (unit) with extinction
+    /// `r`: what a view beyond `max_extinction` is checked with.
+    pub fn exponential_estimate(&self, r: f64, dir: [f64; 3]) -> Result<f64, Error> {
+        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let mut shifted = [AxisError::default(); 3];
+        let mut plain = [AxisError::default(); 3];
+        for d in 0..3 {
+            plain[d] = self.axis_error(d);
+            shifted[d] = self.shifted_axis_error(d, r * dir[d], fit_target)?;
+        }
+        let kernel = combine_oblique(&shifted).max(combine_aligned(&shifted));
+        let roundoff = F32_FLOOR * amplification(&shifted, &plain);
+        Ok(libm::sqrt(kernel * kernel + roundoff * roundoff))
+    }
+
+    /// The deapodization the spectrum is prepared with.
+    pub fn deapodization(&self) -> &Deapodization {
+        &self.deapod
+    }
+
+    /// How the interpolation weights are obtained.
+    pub fn weights(&self) -> Weights {
+        self.weights
+    }
+
+    /// The plain interpolation weights of each axis (x, y, z), as the slice loop evaluates them.
+    pub fn axis_tables(&self) -> [&KernelTable; 3] {
+        [
+            &self.axis_tables[0],
+            &self.axis_tables[1],
+            &self.axis_tables[2],
+        ]
+    }
+
+    /// The exponential cue's weights of axis `d` for the extinction component `a = R V_d`: least
+    /// squares for the target `exp(-a x)`, or the kernel continued to the shifted frequency.
+    pub fn exponential_table(
+        &self,
+        d: usize,
+        a: f64,
+        fit_target: f64,
+    ) -> Result<ComplexTable, Error> {
+        let d = d.min(2);
+        match self.weights {
+            Weights::LeastSquares => {
+                let width = self.cue_axis_width(d, a, fit_target)?;
+                self.least_squares_table(d, width, a)
+            }
+            Weights::Kernel => {
+                let delta = self.grid[d] as f64 * a / (2.0 * core::f64::consts::PI);
+                Ok(ComplexTable::continued(&self.shape, delta, self.table.degree(), fit_target)?.0)
+            }
+        }
+    }
+
+    fn least_squares_table(&self, d: usize, width: usize, a: f64) -> Result<ComplexTable, Error> {
+        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        AxisSystem::new(width, self.dims[d], self.grid[d], &self.deapod)?.complex_table(
+            a,
+            self.table.degree(),
+            fit_target,
+        )
+    }
+
+    /// The per-axis share of the tolerance a cued axis may use: its plain error, or a third of
+    /// the kernel budget if that is larger (the three axes' errors add at worst linearly).
+    fn axis_budget(&self, d: usize) -> f64 {
+        let plain = self.axis_error(d);
+        let cue_floor = F32_FLOOR * 2.0;
+        let budget = libm::sqrt((self.tolerance * self.tolerance - cue_floor * cue_floor).max(0.0));
+        plain.worst().max(budget * self.cue_share)
+    }
+
+    /// The width axis `d` needs for the extinction component `a` (least-squares weights): from
+    /// the plan's reach table when `a` is within it, else by trying widths one by one.
+    fn cue_axis_width(&self, d: usize, a: f64, fit_target: f64) -> Result<usize, Error> {
+        let a = libm::fabs(a);
+        let base = self.shape.width;
+        if a == 0.0 {
+            return Ok(base);
+        }
+        if let Some(w) = (base..=MAX_WIDTH).find(|&w| self.cue_reach[d][w] >= a) {
+            return Ok(w);
+        }
+        let budget = self.axis_budget(d);
+        let _ = fit_target;
+        for w in base..=MAX_WIDTH {
+            if self.shifted_error_at(d, w, a)?.worst() <= budget {
+                return Ok(w);
+            }
+        }
+        if self.best_effort {
+            Ok(MAX_WIDTH)
+        } else {
+            Err(Error::ToleranceUnreachable {
+                requested: self.tolerance,
+                best: self.shifted_error_at(d, MAX_WIDTH, a)?.worst() * 3.0,
+            })
+        }
+    }
+
+    fn shifted_error_at(&self, d: usize, width: usize, a: f64) -> Result<AxisError, Error> {
+        let table = self.least_squares_table(d, width, a)?;
+        Ok(axis_error_of(
+            table.width(),
+            |t, u| table.value(t, u),
+            &self.deapod,
+            self.dims[d],
+            self.grid[d],
+            |x| libm::exp(-a * x),
+        ))
+    }
+
+    /// Taps per slice point of the costliest view cued at `max_extinction` (along an axis or
+    /// the diagonal).
+    fn worst_cued_taps(&self) -> usize {
+        let r = self.max_extinction;
+        let d = 1.0 / libm::sqrt(3.0);
+        let dirs = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [d, d, d]];
+        dirs.iter()
+            .map(|&dir| {
+                self.exponential_widths(r, dir)
+                    .map_or(usize::MAX, |w| w[0] * w[1] * w[2])
+            })
+            .max()
+            .unwrap_or(usize::MAX)
+    }
+
+    /// Fills the reach table for views up to `max_extinction` and the cued estimate. Each axis
+    /// gets a share of the tolerance; if the three shares combined miss it, they shrink.
+    fn with_cue_widths(mut self) -> Result<Plan, Error> {
+        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let mut share = 1.0 / libm::sqrt(3.0);
+        for _ in 0..5 {
+            self.fill_reach(share)?;
+            self.estimate_cue(fit_target)?;
+            if self.estimate.cued() <= self.tolerance {
+                break;
+            }
+            share *= 0.7;
+        }
+        Ok(self)
+    }
+
+    fn fill_reach(&mut self, share: f64) -> Result<(), Error> {
+        self.cue_share = share;
+        self.cue_reach = [[0.0; MAX_WIDTH + 1]; 3];
+        let r_max = self.max_extinction;
+        let (dims, grid) = (self.dims, self.grid);
+        for d in 0..3 {
+            if let Some(same) = (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
+                self.cue_reach[d] = self.cue_reach[same];
+                continue;
+            }
+            let budget = self.axis_budget(d);
+            for w in self.shape.width..=MAX_WIDTH {
+                // Bisection for the largest |a| <= r_max this width serves.
+                if self.shifted_error_at(d, w, r_max)?.worst() <= budget {
+                    self.cue_reach[d][w] = r_max;
+                    break;
+                }
+                let (mut lo, mut hi) = (0.0, r_max);
+                for _ in 0..8 {
+                    let mid = 0.5 * (lo + hi);
+                    if self.shifted_error_at(d, w, mid)?.worst() <= budget {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                self.cue_reach[d][w] = lo;
+            }
+        }
+        Ok(())
+    }
+
+    /// The widths per axis of an exponentially cued view along `dir` with extinction `r`.
+    pub fn exponential_widths(&self, r: f64, dir: [f64; 3]) -> Result<[usize; 3], Error> {
+        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        match self.weights {
+            Weights::Kernel => Ok([self.shape.width; 3]),
+            Weights::LeastSquares => {
+                let w = [0, 1, 2].map(|d| self.cue_axis_width(d, r * dir[d], fit_target));
+                Ok([w[0]?, w[1]?, w[2]?])
+            }
+        }
+    }
+
+    fn axis_error(&self, d: usize) -> AxisError {
+        let t = &self.axis_tables[d];
+        axis_error_of(
+            t.width(),
+            |tap, u| Complex64::new(t.value(tap, u), 0.0),
+            &self.deapod,
+            self.dims[d],
+            self.grid[d],
+            |_| 1.0,
+        )
+    }
+
+    fn shifted_axis_error(&self, d: usize, a: f64, fit_target: f64) -> Result<AxisError, Error> {
+        let table = self.exponential_table(d, a, fit_target)?;
+        Ok(axis_error_of(
+            table.width(),
+            |t, u| table.value(t, u),
+            &self.deapod,
+            self.dims[d],
+            self.grid[d],
+            |x| libm::exp(-a * x),
+        ))
+    }
+
+    /// The estimate of this plan's kernel: plain views, and views cued up to `max_extinction`.
+    ///
+    /// A view's error is the worse of two kinds of view:
+    /// - oblique views see every axis at offsets spread over the cell: the axes' mean (bias)
+    ///   errors add coherently and their fluctuations in quadrature, `(sum |mu_d|)^2 + sum var_d`;
+    /// - axis-aligned views (and views in a coordinate plane) sample some axes at one offset for
+    ///   the whole slice (a grid-aligned frequency, or a slice grid commensurate with the padded
+    ///   grid), so those errors add coherently, `sum_d |e_d(u_aligned)|`.
+    ///
+    /// For the exponential cue each axis carries the shift of its component of V; the worst
+    /// directions are along an axis (the whole shift on one axis) and the diagonal.
+    fn estimate_errors(&self) -> Result<ErrorEstimate, Error> {
+        let plain = self.plain_axis_errors();
+        let kernel = combine_oblique(&plain).max(combine_aligned(&plain));
+        Ok(ErrorEstimate {
+            kernel,
+            roundoff: F32_FLOOR,
+            cue_kernel: kernel,
+            cue_roundoff: F32_FLOOR,
+        })
+    }
+
+    fn plain_axis_errors(&self) -> [AxisError; 3] {
+        let (dims, grid) = (self.dims, self.grid);
+        let mut plain = [AxisError::default(); 3];
+        for d in 0..3 {
+            // Axes of equal length and grid (a cubic volume) share one measurement.
+            plain[d] = match (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
+                Some(same) => plain[same],
+                None => self.axis_error(d),
+            };
+        }
+        plain
+    }
+
+    /// Fills the cued part of the estimate for views up to `max_extinction` with the current
+    /// cue width.
+    fn estimate_cue(&mut self, fit_target: f64) -> Result<(), Error> {
+        let (dims, grid) = (self.dims, self.grid);
+        let r_max = self.max_extinction;
+        if r_max == 0.0 || self.shape.family.is_classic() {
+            return Ok(());
+        }
+        let plain = self.plain_axis_errors();
+        let diag = 1.0 / libm::sqrt(3.0);
+        let mut full = [AxisError::default(); 3];
+        let mut third = [AxisError::default(); 3];
+        for d in 0..3 {
+            match (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
+                Some(same) => {
+                    full[d] = full[same];
+                    third[d] = third[same];
+                }
+                None => {
+                    full[d] = self.shifted_axis_error(d, r_max, fit_target)?;
+                    third[d] = self.shifted_axis_error(d, r_max * diag, fit_target)?;
+                }
+            }
+        }
+        let mut worst = combine_oblique(&third);
+        let mut amp = amplification(&third, &plain);
+        for d in 0..3 {
+            let mut one = plain;
+            one[d] = full[d];
+            worst = worst.max(combine_oblique(&one)).max(combine_aligned(&one));
+            amp = amp.max(amplification(&one, &plain));
+        }
+        self.estimate.cue_kernel = worst;
+        self.estimate.cue_roundoff = F32_FLOOR * amp;
+        Ok(())
     }
 
     /// Spectrum length in complex elements: the Hermitian half `(Mx/2+1) x My x Mz`.
@@ -447,7 +866,7 @@ fn tune_beta(
     let mut p1 = eval(x1)?;
     let mut p2 = eval(x2)?;
     for _ in 0..12 {
-        if p1.estimate.kernel < p2.estimate.kernel {
+        if p1.estimate.total() < p2.estimate.total() {
             hi = x2;
             x2 = x1;
             p2 = p1;
@@ -461,7 +880,7 @@ fn tune_beta(
             p2 = eval(x2)?;
         }
     }
-    Ok(if p1.estimate.kernel < p2.estimate.kernel {
+    Ok(if p1.estimate.total() < p2.estimate.total() {
         p1
     } else {
         p2
@@ -472,30 +891,27 @@ fn tune_beta(
 const U_SAMPLES: usize = 16;
 const X_SAMPLES: usize = 24;
 
-/// The kernel part of the error estimate, the worse of two kinds of view:
-/// - oblique views see every axis at offsets spread over the cell: the axes' mean (bias) errors
-///   add coherently and their fluctuations in quadrature, `(sum |mu_d|)^2 + sum var_d`;
-/// - axis-aligned views (and views in a coordinate plane) sample some axes at one offset for
-///   the whole slice (a grid-aligned frequency, or a slice grid commensurate with the padded
-///   grid), so those errors add coherently, `sum_d |e_d(u_aligned)|`.
-fn kernel_error(table: &KernelTable, deapodize: bool, dims: [usize; 3], grid: [usize; 3]) -> f64 {
-    let transform = table.transform();
-    let mut errors = [AxisError::default(); 3];
-    for d in 0..3 {
-        // Axes of equal length and grid (a cubic volume) share one measurement.
-        errors[d] = match (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
-            Some(same) => errors[same],
-            None => axis_error(table, &transform, deapodize, dims[d], grid[d]),
-        };
-    }
-    let bias: f64 = errors.iter().map(|e| e.mean).sum();
-    let var: f64 = errors
+/// The oblique-view combination of per-axis errors.
+fn combine_oblique(e: &[AxisError; 3]) -> f64 {
+    let bias: f64 = e.iter().map(|a| a.mean).sum();
+    let var: f64 = e
         .iter()
-        .map(|e| (e.rms * e.rms - e.mean * e.mean).max(0.0))
+        .map(|a| (a.rms * a.rms - a.mean * a.mean).max(0.0))
         .sum();
-    let oblique = libm::sqrt(bias * bias + var);
-    let aligned: f64 = errors.iter().map(|e| e.aligned).sum();
-    oblique.max(aligned)
+    libm::sqrt(bias * bias + var)
+}
+
+/// The axis-aligned-view combination of per-axis errors.
+fn combine_aligned(e: &[AxisError; 3]) -> f64 {
+    e.iter().map(|a| a.aligned).sum()
+}
+
+/// How much more the shifted kernels' weights cancel than the plain ones: the product over axes
+/// of the ratio of their worst L1 norms, which scales the f32 roundoff.
+fn amplification(shifted: &[AxisError; 3], plain: &[AxisError; 3]) -> f64 {
+    (0..3)
+        .map(|d| (shifted[d].l1 / plain[d].l1.max(1e-300)).max(1.0))
+        .product()
 }
 
 /// The 1D gridding error of one axis, each figure at its worst position.
@@ -507,38 +923,77 @@ pub(crate) struct AxisError {
     pub rms: f64,
     /// At the offset of a grid-aligned frequency (0 for even widths, 1/2 for odd).
     pub aligned: f64,
+    /// Largest sum of |weights| over offsets.
+    pub l1: f64,
 }
 
-/// The relative error `e(u, x)` of the 1D gridding identity, summarised over offsets, at the
-/// worst position.
-pub(crate) fn axis_error(
-    table: &KernelTable,
-    transform: &KernelTransform,
-    deapodize: bool,
+impl AxisError {
+    /// The figure that bounds this axis's contribution to any view's error.
+    pub fn worst(&self) -> f64 {
+        self.rms.max(self.aligned)
+    }
+}
+
+/// The error of the 1D gridding identity
+///
+/// ```text
+/// e(u, x) = sum_t psi_t(u) exp(2 pi i s_t x / M) / phi_hat(x / M) - T(x),   s_t = w/2 - t - u,
+/// ```
+///
+/// relative to the RMS of the target T over the axis's sample positions, summarised over
+/// offsets, at the worst position.
+pub(crate) fn axis_error_of(
+    w: usize,
+    psi: impl Fn(usize, f64) -> Complex64,
+    deapod: &Deapodization,
     n: usize,
     m: usize,
+    target: impl Fn(f64) -> f64,
 ) -> AxisError {
-    let w = table.width();
     let half = (n as f64 - 1.0) * 0.5;
     let aligned_u = if w.is_multiple_of(2) { 0.0 } else { 0.5 };
     let mut out = AxisError::default();
-    let positions = if n == 1 { 1 } else { X_SAMPLES + 1 };
-    for ix in 0..positions {
-        let x = if n == 1 {
-            0.0
+    let scale = {
+        let sq: f64 = (0..n)
+            .map(|i| {
+                let t = target(i as f64 - half);
+                t * t
+            })
+            .sum();
+        let rms = libm::sqrt(sq / n as f64);
+        if rms > 0.0 {
+            1.0 / rms
         } else {
-            -half + 2.0 * half * ix as f64 / X_SAMPLES as f64
+            1.0
+        }
+    };
+    // Only the sample positions carry data: the least-squares weights fit exactly those.
+    let positions = n.min(X_SAMPLES + 1);
+    // The weights' L1 norm relative to the target's scale: how much the sum cancels.
+    let mut l1 = 0.0f64;
+    for iu in 0..=U_SAMPLES {
+        let u = iu as f64 / U_SAMPLES as f64;
+        l1 = l1.max((0..w).map(|t| psi(t, u).norm()).sum());
+    }
+    out.l1 = l1 * scale;
+    for ix in 0..positions {
+        let i = if positions == 1 {
+            0
+        } else {
+            (ix * (n - 1) + (positions - 1) / 2) / (positions - 1)
         };
+        let x = i as f64 - half;
         let xi = x / m as f64;
-        let corr = if deapodize { transform.at(xi) } else { 1.0 };
+        let corr = deapod.transform(xi);
+        let want = target(x);
         let error_at = |u: f64| {
             let mut acc = Complex64::new(0.0, 0.0);
             for t in 0..w {
                 let s = crate::kernel::table::tap_argument(w, t, u);
                 let (sn, cs) = libm::sincos(2.0 * core::f64::consts::PI * s * xi);
-                acc += Complex64::new(cs, sn) * table.value(t, u);
+                acc += Complex64::new(cs, sn) * psi(t, u);
             }
-            acc / corr - 1.0
+            (acc / corr - want) * scale
         };
         let mut sum = Complex64::new(0.0, 0.0);
         let mut sum_sq = 0.0;

@@ -123,15 +123,11 @@ pub fn prepare<'a>(
     let (py, rest) = rest.split_at_mut(lay.phase[1]);
     let (pz, _) = rest.split_at_mut(lay.phase[2]);
 
-    let transform = plan.table().transform();
+    let deapod = plan.deapodization();
     for (d, table) in [&mut *dx, &mut *dy, &mut *dz].into_iter().enumerate() {
         let centre = (dims[d] as f64 - 1.0) * 0.5;
         for (i, v) in table.iter_mut().enumerate() {
-            let f = if plan.deapodize() {
-                1.0 / transform.at((i as f64 - centre) / grid[d] as f64)
-            } else {
-                1.0
-            };
+            let f = deapod.factor((i as f64 - centre) / grid[d] as f64);
             *v = Complex32::new(f as f32, 0.0);
         }
     }

@@ -1,23 +1,70 @@
-//! One view, end to end: spectrum + view -> slice -> image.
+//! One view, end to end: spectrum + [`Frame`] -> per-view kernels -> slice -> image.
+//!
+//! The frame's cue decides the per-axis kernels (see [`crate::cue`]): the plan's real table
+//! for plain views, complex tables for the exponential cue, derivative jets for the linear and
+//! Taylor cues. Only what the frame asks for is computed: a plain view does no cue work.
 
 use crate::camera::{Camera, ImageSize, View};
+use crate::cue::{DepthCue, Light};
 use crate::error::{Buffer, Error};
 use crate::image::{synthesize, workspace_len};
-use crate::slice::extract;
+use crate::kernel::table::MAX_WIDTH;
+use crate::kernel::view::{ComplexTable, DerivativeTables};
+use crate::slice::{extract, JetAxis, JetWeight};
 use crate::spectrum::Spectrum;
-use num_complex::Complex32;
+use num_complex::{Complex32, Complex64};
 
-/// Renders `view` at `size` into `image` (row-major, row 0 at the top), using `workspace`
-/// (at least `plan.memory_for_view(view, size).workspace` elements). Returns the camera used,
-/// which tells the slice grid Lu x Lv.
+/// What one image is: where the camera looks, its size, the depth cue and the lighting.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// View direction and up hint.
+    pub view: View,
+    /// Image size.
+    pub size: ImageSize,
+    /// Depth cue.
+    pub cue: DepthCue,
+    /// Totsuka-Levoy directional shading, if any.
+    pub light: Option<Light>,
+}
+
+impl Frame {
+    /// A plain (uncued, unshaded) frame.
+    pub fn plain(view: View, size: ImageSize) -> Frame {
+        Frame {
+            view,
+            size,
+            cue: DepthCue::None,
+            light: None,
+        }
+    }
+}
+
+/// What a render did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameReport {
+    /// The camera (basis, slice grid).
+    pub camera: Camera,
+    /// Taps per axis used by the slice.
+    pub kernel_width: usize,
+    /// The estimated relative L2 error of this image.
+    pub estimate: f64,
+}
+
+/// Renders `frame` into `image` (row-major, row 0 at the top), using `workspace` (at least
+/// `plan.memory_for_view(view, size).workspace` elements).
 pub fn render(
     spectrum: &Spectrum,
-    view: &View,
-    size: ImageSize,
+    frame: &Frame,
     image: &mut [f32],
     workspace: &mut [Complex32],
-) -> Result<Camera, Error> {
-    let camera = Camera::new(view, size, spectrum.plan().dims())?;
+) -> Result<FrameReport, Error> {
+    let plan = spectrum.plan();
+    frame.cue.validate()?;
+    let light = match frame.light {
+        Some(l) => Some((l, l.unit()?)),
+        None => None,
+    };
+    let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
     let needed = workspace_len(camera.lu, camera.lv);
     if workspace.len() < needed {
         return Err(Error::BufferSize {
@@ -26,6 +73,7 @@ pub fn render(
             got: workspace.len(),
         });
     }
+    let size = frame.size;
     if image.len() < size.width * size.height {
         return Err(Error::BufferSize {
             buffer: Buffer::Image,
@@ -33,13 +81,215 @@ pub fn render(
             got: image.len(),
         });
     }
-    extract(spectrum, &camera, workspace)?;
+    let dir = camera.dir;
+    let grid = plan.grid();
+    let fit_target = (plan.tolerance() * 0.02).max(2e-8);
+    let start_degree = plan.table().degree();
+    let mut estimate = plan.estimate().plain();
+    let mut kernel_width = plan.kernel().width;
+    match frame.cue {
+        DepthCue::None => {
+            let finish = shading(light, dir, 0.0);
+            extract(
+                spectrum,
+                &camera,
+                plan.axis_tables(),
+                |v, k| finish(*v, k),
+                workspace,
+            )?;
+        }
+        DepthCue::Exponential { extinction: r } => {
+            if r > plan.max_extinction() {
+                estimate = plan.exponential_estimate(r, dir)?;
+                check(plan, estimate)?;
+            } else if r > 0.0 {
+                estimate = plan.estimate().cued();
+            }
+            let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+            let axes = [axes[0]?, axes[1]?, axes[2]?];
+            kernel_width = axes[0].width();
+            let finish = shading(light, dir, r);
+            extract(
+                spectrum,
+                &camera,
+                [&axes[0], &axes[1], &axes[2]],
+                |v, k| finish(*v, k),
+                workspace,
+            )?;
+        }
+        DepthCue::ExponentialConvolved {
+            extinction: r,
+            width,
+        } => {
+            let w = if width == 0 {
+                (plan.kernel().width + 4).min(MAX_WIDTH)
+            } else {
+                width
+            };
+            kernel_width = w;
+            let mut axes = [ComplexTable::continued(&plan.kernel(), 0.0, 0, 1.0)?.0; 3];
+            for d in 0..3 {
+                axes[d] = ComplexTable::convolved(
+                    plan.table(),
+                    r * dir[d],
+                    plan.dims()[d],
+                    grid[d],
+                    w,
+                    start_degree,
+                    fit_target,
+                )?
+                .0;
+            }
+            let finish = shading(light, dir, r);
+            extract(
+                spectrum,
+                &camera,
+                [&axes[0], &axes[1], &axes[2]],
+                |v, k| finish(*v, k),
+                workspace,
+            )?;
+        }
+        DepthCue::Linear { average, slope } => {
+            // Jets in the depth variable: coefficient 1 is the transform of q t.
+            let tables = DerivativeTables::new(&plan.kernel(), 2, start_degree + 2)?;
+            let axes = jet_axes(&tables, grid, dir, 1.0);
+            let finish = shading_jet(light, dir, |c: &JetWeight| {
+                (
+                    c.c[0] * average as f32 + c.c[1] * slope as f32,
+                    c.c[0] * slope as f32,
+                )
+            });
+            extract(
+                spectrum,
+                &camera,
+                [&axes[0], &axes[1], &axes[2]],
+                |v, k| finish(v, k),
+                workspace,
+            )?;
+        }
+        DepthCue::Taylor {
+            extinction: r,
+            order,
+        } => {
+            // Jets scaled by -R: the Taylor polynomial is the sum of the coefficients, its
+            // derivative (for shading) -R times the sum of all but the last.
+            let tables = DerivativeTables::new(&plan.kernel(), order + 1, start_degree + 2)?;
+            let axes = jet_axes(&tables, grid, dir, -r);
+            let finish = shading_jet(light, dir, |c: &JetWeight| {
+                let mut sum = Complex32::new(0.0, 0.0);
+                let mut lower = Complex32::new(0.0, 0.0);
+                for m in 0..=order {
+                    sum += c.c[m];
+                    if m < order {
+                        lower += c.c[m];
+                    }
+                }
+                (sum, lower * (-r) as f32)
+            });
+            extract(
+                spectrum,
+                &camera,
+                [&axes[0], &axes[1], &axes[2]],
+                |v, k| finish(v, k),
+                workspace,
+            )?;
+        }
+    }
+    let ambient = light.map_or(1.0, |(l, _)| l.ambient);
+    let background = (spectrum.background() as f64 * ambient) as f32;
     synthesize(
         &camera,
-        spectrum.plan().dims(),
-        spectrum.background(),
+        plan.dims(),
+        background,
+        &frame.cue,
         workspace,
         image,
     )?;
-    Ok(camera)
+    Ok(FrameReport {
+        camera,
+        kernel_width,
+        estimate,
+    })
+}
+
+fn check(plan: &crate::plan::Plan, estimate: f64) -> Result<(), Error> {
+    if estimate > plan.tolerance() && !plan.best_effort() {
+        return Err(Error::ToleranceUnreachable {
+            requested: plan.tolerance(),
+            best: estimate,
+        });
+    }
+    Ok(())
+}
+
+/// The jet axes with depth multiplier `mu_d = i M_d V_d scale / 2 pi`: the jet variable e
+/// stands for `scale * t`.
+fn jet_axes(
+    tables: &DerivativeTables,
+    grid: [usize; 3],
+    dir: [f64; 3],
+    scale: f64,
+) -> [JetAxis<'_>; 3] {
+    [0, 1, 2].map(|d| {
+        let mu = Complex64::new(
+            0.0,
+            grid[d] as f64 * dir[d] * scale / (2.0 * core::f64::consts::PI),
+        );
+        JetAxis::new(tables, mu)
+    })
+}
+
+/// The per-point multiplier of plain and exponential views: 1, or with shading
+/// `ambient + diffuse 2 pi i z.L` at `z = k - i R V / 2 pi`.
+fn shading(
+    light: Option<(Light, [f64; 3])>,
+    dir: [f64; 3],
+    r: f64,
+) -> impl Fn(Complex32, [f64; 3]) -> Complex32 {
+    move |v, k| match light {
+        None => v,
+        Some((l, unit)) => {
+            let kl = k[0] * unit[0] + k[1] * unit[1] + k[2] * unit[2];
+            let vl = dir[0] * unit[0] + dir[1] * unit[1] + dir[2] * unit[2];
+            // 2 pi i (k - i R V / 2 pi).L = 2 pi i k.L + R V.L
+            let m = Complex64::new(
+                l.ambient + l.diffuse * r * vl,
+                l.diffuse * 2.0 * core::f64::consts::PI * kl,
+            );
+            v * Complex32::new(m.re as f32, m.im as f32)
+        }
+    }
+}
+
+/// The per-point value of jet cues: `combine` returns (transform of q w, transform of q w');
+/// shading adds `diffuse (2 pi i k.L F[q w] - V.L F[q w'])` (integration by parts of
+/// `L.grad q w(t)`).
+fn shading_jet(
+    light: Option<(Light, [f64; 3])>,
+    dir: [f64; 3],
+    combine: impl Fn(&JetWeight) -> (Complex32, Complex32),
+) -> impl Fn(&JetWeight, [f64; 3]) -> Complex32 {
+    move |c, k| {
+        let (f, fd) = combine(c);
+        match light {
+            None => f,
+            Some((l, unit)) => {
+                let kl = k[0] * unit[0] + k[1] * unit[1] + k[2] * unit[2];
+                let vl = dir[0] * unit[0] + dir[1] * unit[1] + dir[2] * unit[2];
+                let grad = Complex32::new(0.0, (2.0 * core::f64::consts::PI * kl) as f32);
+                f * l.ambient as f32 + (f * grad - fd * vl as f32) * l.diffuse as f32
+            }
+        }
+    }
+}
+
+/// A plain render of `view` at `size` (no cue, no light).
+pub fn render_plain(
+    spectrum: &Spectrum,
+    view: &View,
+    size: ImageSize,
+    image: &mut [f32],
+    workspace: &mut [Complex32],
+) -> Result<Camera, Error> {
+    render(spectrum, &Frame::plain(*view, size), image, workspace).map(|r| r.camera)
 }

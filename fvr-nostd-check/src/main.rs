@@ -6,7 +6,7 @@
 use core::fmt::Write;
 use fvr_core::phantom::{closed_form_image, demo_blobs, sample};
 use fvr_core::plan::{prepare_scratch_len_for, spectrum_len_for, workspace_len_for};
-use fvr_core::{prepare, render, Background, Camera, ImageSize, Plan, PlanRequest, View};
+use fvr_core::{prepare, render_plain, Background, Camera, ImageSize, Plan, PlanRequest, View};
 use num_complex::Complex32;
 
 const N: usize = 16;
@@ -77,7 +77,7 @@ fn run(b: &mut Buffers) -> Result<f64, fvr_core::Error> {
         &mut b.scratch,
     )?;
     let view = View::along([0.31, 0.52, 0.79]);
-    let camera = render(&spectrum, &view, SIZE, &mut b.image, &mut b.workspace)?;
+    let camera = render_plain(&spectrum, &view, SIZE, &mut b.image, &mut b.workspace)?;
     let reference = Camera::new(&view, SIZE, DIMS)?;
     closed_form_image(&blobs, &reference, 0.0, &mut b.reference)?;
     let _ = camera;

@@ -153,8 +153,13 @@ pub fn closed_form_image(blobs: &[Blob], cam: &Camera, extinction: f64) -> Vec<f
 /// The DTFT of the samples, `Q(k) = sum_x q_x exp(-2 pi i k.x)` at centred positions, for
 /// every point of `ks`, in f64, on two threads.
 pub fn dtft(volume: &[f32], dims: [usize; 3], background: f64, ks: &[[f64; 3]]) -> Vec<(f64, f64)> {
-    let [nx, ny, nz] = dims;
     let q: Vec<f64> = volume.iter().map(|&v| v as f64 - background).collect();
+    dtft_f64(&q, dims, ks)
+}
+
+/// [`dtft`] of f64 samples.
+pub fn dtft_f64(q: &[f64], dims: [usize; 3], ks: &[[f64; 3]]) -> Vec<(f64, f64)> {
+    let [nx, ny, nz] = dims;
     let work = |chunk: &[[f64; 3]]| -> Vec<(f64, f64)> {
         let mut ex = vec![(0.0, 0.0); nx];
         let mut ey = vec![(0.0, 0.0); ny];
@@ -203,10 +208,71 @@ pub fn dtft(volume: &[f32], dims: [usize; 3], background: f64, ks: &[[f64; 3]]) 
     })
 }
 
+/// The exact image of the depth-weighted model: the DTFT of `(q_x - c) w(V.x)` on the slice
+/// grid, inverse-transformed at the pixel centres, plus `c integral w(t) dt` over each pixel's
+/// chord through the box (by fine midpoint quadrature, independent of the renderer's closed
+/// forms).
+pub fn exact_image_weighted(
+    volume: &[f32],
+    dims: [usize; 3],
+    cam: &Camera,
+    background: f64,
+    weight: impl Fn(f64) -> f64,
+) -> Vec<f64> {
+    let [nx, ny, nz] = dims;
+    let mut weighted = vec![0.0f32; volume.len()];
+    let mut weighted64 = vec![0.0f64; volume.len()];
+    for iz in 0..nz {
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let i = (iz * ny + iy) * nx + ix;
+                let t = world(ix, nx) * cam.dir[0]
+                    + world(iy, ny) * cam.dir[1]
+                    + world(iz, nz) * cam.dir[2];
+                weighted64[i] = (volume[i] as f64 - background) * weight(t);
+                weighted[i] = weighted64[i] as f32;
+            }
+        }
+    }
+    let mut img = exact_image_f64(&weighted64, dims, cam);
+    if background != 0.0 {
+        for r in 0..cam.size.height {
+            for c in 0..cam.size.width {
+                let b = cam.pixel(r, c);
+                if let Some((t0, t1)) = fvr_core::camera::box_chord(b, cam.dir, dims) {
+                    let n = 4000;
+                    let h = (t1 - t0) / n as f64;
+                    let integral: f64 = (0..n).map(|i| weight(t0 + (i as f64 + 0.5) * h) * h).sum();
+                    img[r * cam.size.width + c] += background * integral;
+                }
+            }
+        }
+    }
+    let _ = weighted;
+    img
+}
+
 /// The exact image of the band-limited model for `cam` (its Lu x Lv grid), by brute force:
 /// the DTFT on the slice grid, then the inverse DFT evaluated at the pixel centres directly.
 /// `background` is split off and its box term added analytically, as in DESIGN section 2.
 pub fn exact_image(volume: &[f32], dims: [usize; 3], cam: &Camera, background: f64) -> Vec<f64> {
+    let q: Vec<f64> = volume.iter().map(|&v| v as f64 - background).collect();
+    let mut img = exact_image_f64(&q, dims, cam);
+    if background != 0.0 {
+        for r in 0..cam.size.height {
+            for c in 0..cam.size.width {
+                let b = cam.pixel(r, c);
+                if let Some((t0, t1)) = fvr_core::camera::box_chord(b, cam.dir, dims) {
+                    img[r * cam.size.width + c] += background * (t1 - t0);
+                }
+            }
+        }
+    }
+    img
+}
+
+/// The band-limited model's image of f64 samples (no background).
+pub fn exact_image_f64(q: &[f64], dims: [usize; 3], cam: &Camera) -> Vec<f64> {
     let (lu, lv) = (cam.lu as i64, cam.lv as i64);
     // Half plane a in [0, Lu/2], b in [-Lv/2, Lv/2]; the rest by Q(-k) = conj Q(k).
     let mut ks = Vec::new();
@@ -215,7 +281,7 @@ pub fn exact_image(volume: &[f32], dims: [usize; 3], cam: &Camera, background: f
             ks.push(cam.frequency(a, b));
         }
     }
-    let half = dtft(volume, dims, background, &ks);
+    let half = dtft_f64(q, dims, &ks);
     let cols = (lu / 2 + 1) as usize;
     let q = |a: i64, b: i64| -> (f64, f64) {
         if a >= 0 {
@@ -251,16 +317,6 @@ pub fn exact_image(volume: &[f32], dims: [usize; 3], cam: &Camera, background: f
             for c in 0..w {
                 let (rr, ri) = rows[((b + lv / 2) as usize) * w + c];
                 img[r * w + c] += (rr * co - ri * s) * norm;
-            }
-        }
-    }
-    if background != 0.0 {
-        for r in 0..h {
-            for c in 0..w {
-                let b = cam.pixel(r, c);
-                if let Some((t0, t1)) = fvr_core::camera::box_chord(b, cam.dir, dims) {
-                    img[r * w + c] += background * (t1 - t0);
-                }
             }
         }
     }

@@ -11,9 +11,16 @@
 //! - prolate spheroidal wave function of order 0, `phi(s) = psi_0(2s/w; c = beta)`;
 //! - the classic FVR baselines: nearest neighbour (w = 1) and the trilinear tent (w = 2).
 
+pub mod deapod;
+pub mod jet;
+pub mod least_squares;
 pub mod pswf;
 pub mod quadrature;
 pub mod table;
+pub mod view;
+
+use jet::Jet;
+use num_complex::Complex64;
 
 /// The shape of a kernel family.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -81,6 +88,79 @@ impl Evaluator {
                 .map(|psi| Evaluator::Pswf { half, psi }),
             KernelFamily::Trilinear => Some(Evaluator::Tent),
             KernelFamily::Nearest => Some(Evaluator::Box),
+        }
+    }
+
+    /// phi at a complex argument: the analytic continuation of the kernel's formula inside
+    /// the strip |Re s| <= w/2, zero outside it (the support stays truncated).
+    pub(crate) fn value_complex(&self, s: Complex64) -> Complex64 {
+        let zero = Complex64::new(0.0, 0.0);
+        match self {
+            Evaluator::Es { half, beta } => {
+                let t = s / *half;
+                if libm::fabs(t.re) > 1.0 {
+                    zero
+                } else {
+                    // Re(1 - t^2) > 0 inside the strip, so the principal root is analytic there.
+                    ((-(t * t) + 1.0).sqrt() - 1.0).scale(*beta).exp()
+                }
+            }
+            Evaluator::Pswf { half, psi } => {
+                let t = s / *half;
+                if libm::fabs(t.re) > 1.0 {
+                    zero
+                } else {
+                    psi.eval_complex(t)
+                }
+            }
+            Evaluator::Tent => {
+                if libm::fabs(s.re) > 1.0 {
+                    zero
+                } else if s.re >= 0.0 {
+                    -s + 1.0
+                } else {
+                    s + 1.0
+                }
+            }
+            Evaluator::Box => {
+                if libm::fabs(s.re) <= 0.5 {
+                    Complex64::new(1.0, 0.0)
+                } else {
+                    zero
+                }
+            }
+        }
+    }
+
+    /// phi and its derivatives at real `s` (a jet of `len` coefficients), zero outside the
+    /// support.
+    pub(crate) fn jet(&self, s: f64, len: usize) -> Jet {
+        let var = Jet::variable(s, len);
+        match self {
+            Evaluator::Es { half, beta } => {
+                if libm::fabs(s) > *half {
+                    return Jet::constant(0.0, len);
+                }
+                let t = var.scale(1.0 / half);
+                let root = t.mul(&t).scale(-1.0).add_scalar(1.0).sqrt();
+                root.add_scalar(-1.0).scale(*beta).exp()
+            }
+            Evaluator::Pswf { half, psi } => {
+                if libm::fabs(s) > *half {
+                    return Jet::constant(0.0, len);
+                }
+                psi.eval_jet(&var.scale(1.0 / half))
+            }
+            Evaluator::Tent => {
+                if libm::fabs(s) > 1.0 {
+                    Jet::constant(0.0, len)
+                } else if s >= 0.0 {
+                    var.scale(-1.0).add_scalar(1.0)
+                } else {
+                    var.add_scalar(1.0)
+                }
+            }
+            Evaluator::Box => Jet::constant(if libm::fabs(s) <= 0.5 { 1.0 } else { 0.0 }, len),
         }
     }
 

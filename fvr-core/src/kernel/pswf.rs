@@ -205,6 +205,34 @@ fn clenshaw_even(coef: &[f64], y: f64) -> f64 {
     b1
 }
 
+/// [`clenshaw_even`] at a complex `y = x²`: the analytic continuation (ψ₀ is entire).
+fn clenshaw_even_complex(coef: &[f64], y: num_complex::Complex64) -> num_complex::Complex64 {
+    use num_complex::Complex64;
+    let mut b1 = Complex64::new(0.0, 0.0);
+    let mut b2 = Complex64::new(0.0, 0.0);
+    for (&a, r) in coef.iter().zip(REC.iter()).rev() {
+        let b0 = (y * r.alpha + r.beta) * b1 - b2 * r.gamma_next + a;
+        b2 = b1;
+        b1 = b0;
+    }
+    b1
+}
+
+/// [`clenshaw_even`] on truncated Taylor series in `y` (value and derivatives).
+fn clenshaw_even_jet(coef: &[f64], y: &super::jet::Jet) -> super::jet::Jet {
+    use super::jet::Jet;
+    let k = y.len();
+    let mut b1 = Jet::constant(0.0, k);
+    let mut b2 = Jet::constant(0.0, k);
+    for (&a, r) in coef.iter().zip(REC.iter()).rev() {
+        let mut b0 = y.scale(r.alpha).add_scalar(r.beta).mul(&b1);
+        b0 = b0.sub(&b2.scale(r.gamma_next)).add_scalar(a);
+        b2 = b1;
+        b1 = b0;
+    }
+    b1
+}
+
 /// The order-zero prolate spheroidal wave function `ψ₀(x; c)`, normalised so
 /// that `ψ₀(0) = 1`. See the [module documentation](self) for the method.
 ///
@@ -353,6 +381,20 @@ impl Pswf0 {
             return 0.0;
         }
         self.eval_unchecked_range(x)
+    }
+
+    /// ψ₀ at a complex argument (the analytic continuation; no truncation to |x| <= 1).
+    pub fn eval_complex(&self, x: num_complex::Complex64) -> num_complex::Complex64 {
+        let n = self.n_eval.min(MAX_TERMS);
+        let coef = self.coef.get(..n).unwrap_or(&[]);
+        clenshaw_even_complex(coef, x * x)
+    }
+
+    /// ψ₀ and its derivatives at `x` (a Taylor jet in x; no truncation to |x| <= 1).
+    pub fn eval_jet(&self, x: &super::jet::Jet) -> super::jet::Jet {
+        let n = self.n_eval.min(MAX_TERMS);
+        let coef = self.coef.get(..n).unwrap_or(&[]);
+        clenshaw_even_jet(coef, &x.mul(x))
     }
 
     fn eval_unchecked_range(&self, x: f64) -> f64 {

@@ -33,32 +33,54 @@ impl KernelTable {
             return Err(Error::InvalidKernel);
         }
         let eval = Evaluator::new(shape).ok_or(Error::InvalidKernel)?;
+        Ok(KernelTable::from_fn(w, degree, |t, u| {
+            eval.value(tap_argument(w, t, u))
+        }))
+    }
+
+    /// The table whose tap `t` takes `value(t, j)` at Chebyshev node j (see
+    /// [`chebyshev_from_nodes`]).
+    pub(crate) fn from_nodes(
+        width: usize,
+        degree: usize,
+        value: impl Fn(usize, usize) -> f64,
+    ) -> KernelTable {
+        let width = width.min(MAX_WIDTH);
+        let degree = degree.min(MAX_DEGREE);
         let mut coeffs = [[0.0f32; MAX_WIDTH]; MAX_DEGREE + 1];
-        let n = degree + 1;
-        for t in 0..w {
-            // Chebyshev coefficients from values at the Chebyshev points of the first kind.
-            let mut cheb = [0.0f64; MAX_DEGREE + 1];
-            for j in 0..n {
-                let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
-                let v = libm::cos(theta);
-                let f = eval.value(tap_argument(w, t, 0.5 * (v + 1.0)));
-                for (m, c) in cheb.iter_mut().enumerate().take(n) {
-                    *c += f * libm::cos(m as f64 * theta);
-                }
-            }
-            for (m, c) in cheb.iter_mut().enumerate().take(n) {
-                *c *= if m == 0 { 1.0 } else { 2.0 } / n as f64;
-            }
-            let mono = chebyshev_to_monomial(&cheb, degree);
-            for p in 0..n {
+        for t in 0..width {
+            let mono = chebyshev_from_nodes(degree, |j| value(t, j));
+            for p in 0..=degree {
                 coeffs[p][t] = mono[p] as f32;
             }
         }
-        Ok(KernelTable {
-            width: w,
+        KernelTable {
+            width,
             degree,
             coeffs,
-        })
+        }
+    }
+
+    /// Fits `f(tap, u)` for taps `0..width` (width and degree already checked).
+    pub(crate) fn from_fn(
+        width: usize,
+        degree: usize,
+        f: impl Fn(usize, f64) -> f64,
+    ) -> KernelTable {
+        let width = width.min(MAX_WIDTH);
+        let degree = degree.min(MAX_DEGREE);
+        let mut coeffs = [[0.0f32; MAX_WIDTH]; MAX_DEGREE + 1];
+        for t in 0..width {
+            let mono = chebyshev_fit(degree, |u| f(t, u));
+            for p in 0..=degree {
+                coeffs[p][t] = mono[p] as f32;
+            }
+        }
+        KernelTable {
+            width,
+            degree,
+            coeffs,
+        }
     }
 
     /// Fits `shape` with the lowest degree whose worst error (f32 coefficients included) is at
@@ -181,20 +203,81 @@ impl KernelTransform {
     }
 }
 
+/// Values a Chebyshev fit works on: f64 (real kernels) and Complex64 (per-view kernels).
+pub(crate) trait FitValue:
+    Copy
+    + core::ops::Add<Output = Self>
+    + core::ops::Sub<Output = Self>
+    + core::ops::Mul<f64, Output = Self>
+{
+    /// The additive identity.
+    fn zero() -> Self;
+}
+
+impl FitValue for f64 {
+    fn zero() -> Self {
+        0.0
+    }
+}
+
+impl FitValue for num_complex::Complex64 {
+    fn zero() -> Self {
+        num_complex::Complex64::new(0.0, 0.0)
+    }
+}
+
+/// The degree-`degree` Chebyshev interpolant of `f` on u in [0, 1] (at the Chebyshev points of
+/// the first kind), as monomial coefficients in `v = 2u - 1`.
+pub(crate) fn chebyshev_fit<T: FitValue>(
+    degree: usize,
+    f: impl Fn(f64) -> T,
+) -> [T; MAX_DEGREE + 1] {
+    let n = degree.min(MAX_DEGREE) + 1;
+    chebyshev_from_nodes(degree, |j| {
+        let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
+        f(0.5 * (libm::cos(theta) + 1.0))
+    })
+}
+
+/// [`chebyshev_fit`] from the values at the nodes, `u_j = (cos(pi (j + 1/2) / (degree + 1)) +
+/// 1) / 2`, `j = 0..=degree`.
+pub(crate) fn chebyshev_from_nodes<T: FitValue>(
+    degree: usize,
+    value: impl Fn(usize) -> T,
+) -> [T; MAX_DEGREE + 1] {
+    let degree = degree.min(MAX_DEGREE);
+    let n = degree + 1;
+    let mut cheb = [T::zero(); MAX_DEGREE + 1];
+    for j in 0..n {
+        let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
+        let fv = value(j);
+        for (m, c) in cheb.iter_mut().enumerate().take(n) {
+            *c = *c + fv * libm::cos(m as f64 * theta);
+        }
+    }
+    for (m, c) in cheb.iter_mut().enumerate().take(n) {
+        *c = *c * (if m == 0 { 1.0 } else { 2.0 } / n as f64);
+    }
+    chebyshev_to_monomial(&cheb, degree)
+}
+
 /// Converts Chebyshev coefficients `c[0..=degree]` to monomial coefficients.
-fn chebyshev_to_monomial(c: &[f64; MAX_DEGREE + 1], degree: usize) -> [f64; MAX_DEGREE + 1] {
-    let mut out = [0.0f64; MAX_DEGREE + 1];
+fn chebyshev_to_monomial<T: FitValue>(
+    c: &[T; MAX_DEGREE + 1],
+    degree: usize,
+) -> [T; MAX_DEGREE + 1] {
+    let mut out = [T::zero(); MAX_DEGREE + 1];
     // t_prev = T_{m-1}, t_cur = T_m as monomial coefficient arrays.
     let mut t_prev = [0.0f64; MAX_DEGREE + 1];
     let mut t_cur = [0.0f64; MAX_DEGREE + 1];
     t_prev[0] = 1.0;
-    out[0] += c[0];
+    out[0] = out[0] + c[0];
     if degree == 0 {
         return out;
     }
     t_cur[1] = 1.0;
     for p in 0..=degree {
-        out[p] += c[1] * t_cur[p];
+        out[p] = out[p] + c[1] * t_cur[p];
     }
     for m in 2..=degree {
         let mut next = [0.0f64; MAX_DEGREE + 1];
@@ -203,7 +286,7 @@ fn chebyshev_to_monomial(c: &[f64; MAX_DEGREE + 1], degree: usize) -> [f64; MAX_
             next[p] = up - t_prev[p];
         }
         for p in 0..=degree {
-            out[p] += c[m] * next[p];
+            out[p] = out[p] + c[m] * next[p];
         }
         t_prev = t_cur;
         t_cur = next;
