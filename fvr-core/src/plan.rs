@@ -451,6 +451,48 @@ impl Plan {
         }
     }
 
+    /// The linear and Taylor cues' weights for axis `d`: the jet coefficients `(kappa x)^m / m!`
+    /// of the depth weight `exp(kappa x_d)`, `m = 0..len`, by least squares or from the
+    /// kernel's derivatives (`phi^(m)(s) / m!` times `(i M kappa / 2 pi)^m`).
+    pub fn jet_tables(
+        &self,
+        d: usize,
+        kappa: f64,
+        len: usize,
+    ) -> Result<[ComplexTable; crate::slice::JET_LEN], Error> {
+        let d = d.min(2);
+        let len = len.clamp(1, crate::slice::JET_LEN);
+        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let blank = ComplexTable::scaled(&self.table, Complex64::new(0.0, 0.0));
+        let mut out = [blank; crate::slice::JET_LEN];
+        match self.weights {
+            Weights::LeastSquares => {
+                let sys =
+                    AxisSystem::new(self.shape.width, self.dims[d], self.grid[d], &self.deapod)?;
+                for (m, t) in out.iter_mut().enumerate().take(len) {
+                    *t = sys.jet_table(kappa, m, self.table.degree(), fit_target)?;
+                }
+            }
+            Weights::Kernel => {
+                let tables = crate::kernel::view::DerivativeTables::new(
+                    &self.shape,
+                    len,
+                    self.table.degree() + 2,
+                )?;
+                let mu = Complex64::new(
+                    0.0,
+                    self.grid[d] as f64 * kappa / (2.0 * core::f64::consts::PI),
+                );
+                let mut power = Complex64::new(1.0, 0.0);
+                for (m, t) in out.iter_mut().enumerate().take(len) {
+                    *t = ComplexTable::scaled(tables.table(m), power);
+                    power *= mu;
+                }
+            }
+        }
+        Ok(out)
+    }
+
     fn least_squares_table(&self, d: usize, width: usize, a: f64) -> Result<ComplexTable, Error> {
         let fit_target = (self.tolerance * 0.02).max(2e-8);
         AxisSystem::new(width, self.dims[d], self.grid[d], &self.deapod)?.complex_table(

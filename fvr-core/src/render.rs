@@ -9,7 +9,7 @@ use crate::cue::{DepthCue, Light};
 use crate::error::{Buffer, Error};
 use crate::image::{synthesize, workspace_len};
 use crate::kernel::table::MAX_WIDTH;
-use crate::kernel::view::{ComplexTable, DerivativeTables};
+use crate::kernel::view::ComplexTable;
 use crate::slice::{extract, JetAxis, JetWeight};
 use crate::spectrum::Spectrum;
 use num_complex::{Complex32, Complex64};
@@ -151,8 +151,7 @@ pub fn render(
         }
         DepthCue::Linear { average, slope } => {
             // Jets in the depth variable: coefficient 1 is the transform of q t.
-            let tables = DerivativeTables::new(&plan.kernel(), 2, start_degree + 2)?;
-            let axes = jet_axes(&tables, grid, dir, 1.0);
+            let axes = jet_axes(plan, dir, 1.0, 2)?;
             let finish = shading_jet(light, dir, |c: &JetWeight| {
                 (
                     c.c[0] * average as f32 + c.c[1] * slope as f32,
@@ -173,8 +172,7 @@ pub fn render(
         } => {
             // Jets scaled by -R: the Taylor polynomial is the sum of the coefficients, its
             // derivative (for shading) -R times the sum of all but the last.
-            let tables = DerivativeTables::new(&plan.kernel(), order + 1, start_degree + 2)?;
-            let axes = jet_axes(&tables, grid, dir, -r);
+            let axes = jet_axes(plan, dir, -r, order + 1)?;
             let finish = shading_jet(light, dir, |c: &JetWeight| {
                 let mut sum = Complex32::new(0.0, 0.0);
                 let mut lower = Complex32::new(0.0, 0.0);
@@ -222,21 +220,20 @@ fn check(plan: &crate::plan::Plan, estimate: f64) -> Result<(), Error> {
     Ok(())
 }
 
-/// The jet axes with depth multiplier `mu_d = i M_d V_d scale / 2 pi`: the jet variable e
-/// stands for `scale * t`.
+/// The jet axes of a view: the jet variable e stands for `scale * t`, `t = V.x`, so axis d
+/// carries `exp(e scale V_d x_d)`.
 fn jet_axes(
-    tables: &DerivativeTables,
-    grid: [usize; 3],
+    plan: &crate::plan::Plan,
     dir: [f64; 3],
     scale: f64,
-) -> [JetAxis<'_>; 3] {
-    [0, 1, 2].map(|d| {
-        let mu = Complex64::new(
-            0.0,
-            grid[d] as f64 * dir[d] * scale / (2.0 * core::f64::consts::PI),
-        );
-        JetAxis::new(tables, mu)
-    })
+    len: usize,
+) -> Result<[JetAxis; 3], Error> {
+    let t = [0, 1, 2].map(|d| plan.jet_tables(d, scale * dir[d], len));
+    Ok([
+        JetAxis::new(t[0]?, len),
+        JetAxis::new(t[1]?, len),
+        JetAxis::new(t[2]?, len),
+    ])
 }
 
 /// The per-point multiplier of plain and exponential views: 1, or with shading

@@ -21,7 +21,7 @@
 use crate::camera::Camera;
 use crate::error::{Buffer, Error};
 use crate::kernel::table::{KernelTable, MAX_WIDTH};
-use crate::kernel::view::{ComplexTable, DerivativeTables};
+use crate::kernel::view::ComplexTable;
 use crate::spectrum::Spectrum;
 use num_complex::Complex32;
 
@@ -236,42 +236,38 @@ impl AxisKernel for ComplexTable {
     }
 }
 
-/// An axis of the linear or Taylor cue: derivative tables times the powers of the axis's
-/// depth multiplier `mu` (`phi(s + mu e) = sum_m phi^(m)(s)/m! mu^m e^m`).
+/// An axis of the linear or Taylor cue: one complex table per jet coefficient m, the weights
+/// whose sum reproduces `(kappa x)^m / m!` along the axis.
 #[derive(Clone, Copy, Debug)]
-pub struct JetAxis<'a> {
-    tables: &'a DerivativeTables,
-    powers: [Complex32; JET_LEN],
+pub struct JetAxis {
+    tables: [ComplexTable; JET_LEN],
+    len: usize,
 }
 
-impl<'a> JetAxis<'a> {
-    /// The axis with multiplier `mu` (complex, per grid cell of the axis).
-    pub fn new(tables: &'a DerivativeTables, mu: num_complex::Complex64) -> JetAxis<'a> {
-        let mut powers = [Complex32::new(0.0, 0.0); JET_LEN];
-        let mut p = num_complex::Complex64::new(1.0, 0.0);
-        for q in powers.iter_mut().take(tables.len()) {
-            *q = Complex32::new(p.re as f32, p.im as f32);
-            p *= mu;
+impl JetAxis {
+    /// The axis with tables for coefficients `0..len` (all of one width).
+    pub fn new(tables: [ComplexTable; JET_LEN], len: usize) -> JetAxis {
+        JetAxis {
+            tables,
+            len: len.clamp(1, JET_LEN),
         }
-        JetAxis { tables, powers }
     }
 }
 
-impl AxisKernel for JetAxis<'_> {
+impl AxisKernel for JetAxis {
     type W = JetWeight;
     fn width(&self) -> usize {
-        self.tables.table(0).width()
+        self.tables[0].width()
     }
     fn weights(&self, u: f32, out: &mut [JetWeight; MAX_WIDTH]) {
-        let len = self.tables.len();
-        let mut real = [0.0f32; MAX_WIDTH];
-        for w in out.iter_mut() {
-            w.len = len;
+        let mut w = [Complex32::new(0.0, 0.0); MAX_WIDTH];
+        for o in out.iter_mut() {
+            o.len = self.len;
         }
-        for m in 0..len {
-            self.tables.table(m).weights(u, &mut real);
+        for m in 0..self.len {
+            self.tables[m].weights(u, &mut w);
             for t in 0..MAX_WIDTH {
-                out[t].c[m] = self.powers[m] * real[t];
+                out[t].c[m] = w[t];
             }
         }
     }

@@ -108,12 +108,22 @@ impl AxisSystem {
 
     /// The least-squares weights at offset u for the target `exp(-a x)`.
     pub fn weights(&self, u: f64, a: f64, out: &mut [Complex64; MAX_WIDTH]) {
+        self.weights_for(u, &|x| libm::exp(-a * x), out)
+    }
+
+    /// The least-squares weights at offset u for any real target `T(x)`.
+    pub fn weights_for(
+        &self,
+        u: f64,
+        target: &dyn Fn(f64) -> f64,
+        out: &mut [Complex64; MAX_WIDTH],
+    ) {
         let w = self.width;
         let tau = 2.0 * core::f64::consts::PI;
         let mut b = [Complex64::new(0.0, 0.0); MAX_WIDTH];
         for i in 0..self.positions {
             let x = self.position(i);
-            let h = self.deapod.factor(x / self.m) * libm::exp(-a * x);
+            let h = self.deapod.factor(x / self.m) * target(x);
             // exp(-2 pi i s_t x / M) = exp(-2 pi i (w/2 - u) x / M) exp(2 pi i t x / M)
             let (s0, c0) = libm::sincos(-tau * (w as f64 * 0.5 - u) * x / self.m);
             let (s1, c1) = libm::sincos(tau * x / self.m);
@@ -144,40 +154,62 @@ impl AxisSystem {
 
     /// The weights as a complex table over offsets for the target `exp(-a x)`: Chebyshev
     /// interpolation at the lowest degree (from `degree`) that reproduces the least-squares
-    /// solution between the nodes to `target` relative to the largest weight.
-    pub fn complex_table(&self, a: f64, degree: usize, target: f64) -> Result<ComplexTable, Error> {
+    /// solution between the nodes to `fit` relative to the largest weight.
+    pub fn complex_table(&self, a: f64, degree: usize, fit: f64) -> Result<ComplexTable, Error> {
         if !a.is_finite() {
             return Err(Error::InvalidCue);
         }
-        let degree = self.degree_for(a, degree, target);
-        let nodes = self.nodes(degree, a);
-        Ok(ComplexTable::from_nodes(self.width, degree, |t, j| {
-            nodes[j][t]
-        }))
+        Ok(self.table_for(&|x| libm::exp(-a * x), degree, fit))
+    }
+
+    /// The weights for the jet coefficient `(kappa x)^m / m!` of the depth weight
+    /// `exp(kappa x)` along this axis (the linear and Taylor cues).
+    pub fn jet_table(
+        &self,
+        kappa: f64,
+        m: usize,
+        degree: usize,
+        fit: f64,
+    ) -> Result<ComplexTable, Error> {
+        if !kappa.is_finite() {
+            return Err(Error::InvalidCue);
+        }
+        let mut fact = 1.0;
+        for k in 1..=m {
+            fact *= k as f64;
+        }
+        Ok(self.table_for(&|x| libm::pow(kappa * x, m as f64) / fact, degree, fit))
     }
 
     /// The plain weights (target 1) as a real table, with the degree chosen as for
     /// [`AxisSystem::complex_table`].
-    pub fn real_table(&self, degree: usize, target: f64) -> KernelTable {
-        let degree = self.degree_for(0.0, degree, target);
-        let nodes = self.nodes(degree, 0.0);
+    pub fn real_table(&self, degree: usize, fit: f64) -> KernelTable {
+        let one = |_: f64| 1.0;
+        let degree = self.degree_for(&one, degree, fit);
+        let nodes = self.nodes(degree, &one);
         KernelTable::from_nodes(self.width, degree, |t, j| nodes[j][t].re)
+    }
+
+    fn table_for(&self, target: &dyn Fn(f64) -> f64, degree: usize, fit: f64) -> ComplexTable {
+        let degree = self.degree_for(target, degree, fit);
+        let nodes = self.nodes(degree, target);
+        ComplexTable::from_nodes(self.width, degree, |t, j| nodes[j][t])
     }
 
     /// The lowest degree from `start` whose interpolant matches the solution at offsets between
     /// the nodes (checked in f64, where the table's f32 rounding does not blur it).
-    fn degree_for(&self, a: f64, start: usize, target: f64) -> usize {
+    fn degree_for(&self, target: &dyn Fn(f64) -> f64, start: usize, fit: f64) -> usize {
         const PROBES: usize = 7;
         let mut probes = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; PROBES];
         let mut peak = 0.0f64;
         for (i, p) in probes.iter_mut().enumerate() {
-            self.weights((i as f64 + 0.5) / PROBES as f64, a, p);
+            self.weights_for((i as f64 + 0.5) / PROBES as f64, target, p);
             peak = p.iter().take(self.width).fold(peak, |m, v| m.max(v.norm()));
         }
         let peak = if peak > 0.0 { peak } else { 1.0 };
         let mut degree = start.min(MAX_DEGREE);
         loop {
-            let nodes = self.nodes(degree, a);
+            let nodes = self.nodes(degree, target);
             let mut err = 0.0f64;
             for (i, p) in probes.iter().enumerate() {
                 let u = (i as f64 + 0.5) / PROBES as f64;
@@ -191,20 +223,24 @@ impl AxisSystem {
                     err = err.max((acc - p[t]).norm() / peak);
                 }
             }
-            if err <= target || degree >= MAX_DEGREE {
+            if err <= fit || degree >= MAX_DEGREE {
                 return degree;
             }
             degree = (degree + 2).min(MAX_DEGREE);
         }
     }
 
-    fn nodes(&self, degree: usize, a: f64) -> [[Complex64; MAX_WIDTH]; MAX_DEGREE + 1] {
+    fn nodes(
+        &self,
+        degree: usize,
+        target: &dyn Fn(f64) -> f64,
+    ) -> [[Complex64; MAX_WIDTH]; MAX_DEGREE + 1] {
         let n = degree.min(MAX_DEGREE) + 1;
         let mut out = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
         for (j, node) in out.iter_mut().enumerate().take(n) {
             let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
             let u = 0.5 * (libm::cos(theta) + 1.0);
-            self.weights(u, a, node);
+            self.weights_for(u, target, node);
         }
         out
     }

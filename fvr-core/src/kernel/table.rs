@@ -116,6 +116,15 @@ impl KernelTable {
         Ok(worst)
     }
 
+    /// Coefficient of `v^p` for tap `t` (0 outside the table).
+    pub fn coefficient(&self, p: usize, t: usize) -> f32 {
+        if p <= self.degree && t < self.width {
+            self.coeffs[p][t]
+        } else {
+            0.0
+        }
+    }
+
     /// Taps per axis.
     pub fn width(&self) -> usize {
         self.width

@@ -171,6 +171,22 @@ impl ComplexTable {
         })
     }
 
+    /// The real table `real` times the constant `factor`.
+    pub fn scaled(real: &KernelTable, factor: Complex64) -> ComplexTable {
+        let mut coeffs = [[ZERO; MAX_WIDTH]; MAX_DEGREE + 1];
+        let f = Complex32::new(factor.re as f32, factor.im as f32);
+        for (p, row) in coeffs.iter_mut().enumerate().take(real.degree() + 1) {
+            for (t, c) in row.iter_mut().enumerate().take(real.width()) {
+                *c = f * real.coefficient(p, t);
+            }
+        }
+        ComplexTable {
+            width: real.width(),
+            degree: real.degree(),
+            coeffs,
+        }
+    }
+
     /// Taps per axis.
     pub fn width(&self) -> usize {
         self.width
