@@ -18,6 +18,12 @@ pub enum Buffer {
     Workspace,
     /// The output image.
     Image,
+    /// The transparency-density volume handed to the ray caster.
+    Density,
+    /// The scratch space handed to the ray caster.
+    RayScratch,
+    /// The per-pixel transmittance output of the ray caster.
+    Transmittance,
 }
 
 /// Everything that can go wrong in fvr-core.
@@ -79,6 +85,31 @@ pub enum Error {
     SpectrumMismatch,
     /// A depth-cue parameter is out of range (negative or non-finite extinction, bad order).
     InvalidCue,
+    /// A transparency-density sample is negative, NaN or infinite.
+    InvalidDensity {
+        /// Index of the first offending sample (x fastest).
+        index: usize,
+    },
+    /// The discrete ray-casting step is not finite and positive, or would need too many
+    /// samples per ray.
+    InvalidStep(f64),
+    /// A row range is empty-backwards or past the image.
+    InvalidRows {
+        /// First row asked for.
+        start: usize,
+        /// One past the last row asked for.
+        end: usize,
+        /// Image height.
+        height: usize,
+    },
+    /// A pixel value does not fit in f32 (exp(-R t) overflows for strong extinction in front
+    /// of the centre plane).
+    ImageOverflow {
+        /// Row of the first such pixel.
+        row: usize,
+        /// Its column.
+        col: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -128,6 +159,22 @@ impl fmt::Display for Error {
             Error::InvalidCue => write!(
                 f,
                 "depth-cue parameter out of range: extinction must be finite and >= 0"
+            ),
+            Error::InvalidDensity { index } => write!(
+                f,
+                "transparency density sample {index} is negative, NaN or infinite"
+            ),
+            Error::InvalidStep(s) => write!(
+                f,
+                "ray step {s} is invalid: it must be finite, positive and not need more than 2^24 samples per ray"
+            ),
+            Error::InvalidRows { start, end, height } => write!(
+                f,
+                "rows {start}..{end} are not a range within an image of height {height}"
+            ),
+            Error::ImageOverflow { row, col } => write!(
+                f,
+                "pixel ({row}, {col}) overflows f32: the extinction is too strong for this volume"
             ),
         }
     }

@@ -26,6 +26,7 @@ pub mod kernel;
 pub mod phantom;
 pub mod plan;
 pub mod prepare;
+pub mod raycast;
 pub mod render;
 pub mod slice;
 pub mod spectrum;
