@@ -273,7 +273,7 @@ fn homogeneous_extinction_matches_closed_form() {
 
 #[test]
 fn matches_the_fourier_renderer() {
-    use fvr_core::{prepare, render, Background, Plan, PlanRequest};
+    use fvr_core::{prepare, render_plain, Background, Plan, PlanRequest};
     use num_complex::Complex32;
     let dims = [32, 28, 30];
     let (_, vol) = blob_case(dims, 41);
@@ -290,7 +290,7 @@ fn matches_the_fourier_renderer() {
             let mut ws =
                 vec![Complex32::new(0.0, 0.0); plan.memory_for_view(view, size).unwrap().workspace];
             let mut fourier = vec![0.0f32; size.width * size.height];
-            let cam = render(&spectrum, view, size, &mut fourier, &mut ws).unwrap();
+            let cam = render_plain(&spectrum, view, size, &mut fourier, &mut ws).unwrap();
             let rc = RayCast {
                 background: spectrum.background(),
                 ..RayCast::new(volume, dims)
