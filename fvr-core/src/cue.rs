@@ -187,6 +187,25 @@ pub fn paper_normalisation(value: f64, extinction: f64, chord: Option<(f64, f64)
     Some(libm::exp(extinction * t0) * value / opacity)
 }
 
+/// Applies [`paper_normalisation`] to every pixel of an image rendered with `camera` over a
+/// volume of `dims` with extinction R > 0; pixels whose ray misses the box are set to 0.
+pub fn paper_normalise(
+    camera: &crate::camera::Camera,
+    dims: [usize; 3],
+    extinction: f64,
+    image: &mut [f32],
+) -> Result<(), Error> {
+    if !(extinction > 0.0 && extinction.is_finite()) {
+        return Err(Error::InvalidCue);
+    }
+    let w = camera.size.width;
+    for (i, px) in image.iter_mut().enumerate().take(w * camera.size.height) {
+        let chord = crate::camera::box_chord(camera.pixel(i / w, i % w), camera.dir, dims);
+        *px = paper_normalisation(*px as f64, extinction, chord).unwrap_or(0.0) as f32;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -85,6 +85,8 @@ pub enum Error {
     SpectrumMismatch,
     /// A depth-cue parameter is out of range (negative or non-finite extinction, bad order).
     InvalidCue,
+    /// A transfer function's points are unsorted, too many, or not finite and non-negative.
+    InvalidTransferFunction,
     /// A transparency-density sample is negative, NaN or infinite.
     InvalidDensity {
         /// Index of the first offending sample (x fastest).
@@ -156,6 +158,10 @@ impl fmt::Display for Error {
             Error::SpectrumMismatch => {
                 write!(f, "the spectrum does not belong to this plan")
             }
+            Error::InvalidTransferFunction => write!(
+                f,
+                "transfer function points must be sorted by value, at most 64, with finite non-negative colour and opacity"
+            ),
             Error::InvalidCue => write!(
                 f,
                 "depth-cue parameter out of range: extinction must be finite and >= 0"

@@ -19,6 +19,7 @@
 //! No allocation, no panics on bad input: every entry point returns [`Error`].
 
 pub mod camera;
+pub mod colour;
 pub mod cue;
 pub mod error;
 pub mod fft;
@@ -30,6 +31,7 @@ pub mod plan;
 pub mod prepare;
 pub mod raycast;
 pub mod render;
+pub mod scene;
 pub mod slice;
 pub mod spectrum;
 
@@ -39,5 +41,5 @@ pub use error::Error;
 pub use kernel::{KernelFamily, KernelShape};
 pub use plan::{ErrorEstimate, KernelChoice, Memory, Plan, PlanRequest};
 pub use prepare::{prepare, Background};
-pub use render::{render, render_plain, Frame, FrameReport};
+pub use render::{render, render_channels, render_plain, Frame, FrameReport};
 pub use spectrum::Spectrum;

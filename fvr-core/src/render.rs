@@ -10,7 +10,7 @@ use crate::error::{Buffer, Error};
 use crate::image::{synthesize, workspace_len};
 use crate::kernel::table::MAX_WIDTH;
 use crate::kernel::view::ComplexTable;
-use crate::slice::{extract, JetAxis, JetWeight};
+use crate::slice::{extract, AxisKernel, JetAxis, JetWeight, Weight};
 use crate::spectrum::Spectrum;
 use num_complex::{Complex32, Complex64};
 
@@ -58,7 +58,30 @@ pub fn render(
     image: &mut [f32],
     workspace: &mut [Complex32],
 ) -> Result<FrameReport, Error> {
-    let plan = spectrum.plan();
+    render_channels(&[spectrum], frame, &mut [image], workspace)
+}
+
+/// Renders the same frame of several spectra prepared with one plan (the channels of a colour
+/// scene): the per-view kernels are built once and serve every channel.
+pub fn render_channels(
+    spectra: &[&Spectrum],
+    frame: &Frame,
+    images: &mut [&mut [f32]],
+    workspace: &mut [Complex32],
+) -> Result<FrameReport, Error> {
+    let Some(first) = spectra.first() else {
+        return Err(Error::SpectrumMismatch);
+    };
+    let plan = first.plan();
+    if images.len() != spectra.len()
+        || spectra.iter().any(|s| {
+            s.plan().dims() != plan.dims()
+                || s.plan().grid() != plan.grid()
+                || s.plan().kernel() != plan.kernel()
+        })
+    {
+        return Err(Error::SpectrumMismatch);
+    }
     frame.cue.validate()?;
     let light = match frame.light {
         Some(l) => Some((l, l.unit()?)),
@@ -74,29 +97,31 @@ pub fn render(
         });
     }
     let size = frame.size;
-    if image.len() < size.width * size.height {
-        return Err(Error::BufferSize {
-            buffer: Buffer::Image,
-            needed: size.width * size.height,
-            got: image.len(),
-        });
+    for image in images.iter() {
+        if image.len() < size.width * size.height {
+            return Err(Error::BufferSize {
+                buffer: Buffer::Image,
+                needed: size.width * size.height,
+                got: image.len(),
+            });
+        }
     }
     let dir = camera.dir;
-    let grid = plan.grid();
     let fit_target = (plan.tolerance() * 0.02).max(2e-8);
-    let start_degree = plan.table().degree();
     let mut estimate = plan.estimate().plain();
     let mut kernel_width = plan.kernel().width;
+    let mut job = Channels {
+        spectra,
+        images,
+        camera: &camera,
+        cue: &frame.cue,
+        ambient: light.map_or(1.0, |(l, _)| l.ambient),
+        workspace,
+    };
     match frame.cue {
         DepthCue::None => {
             let finish = shading(light, dir, 0.0);
-            extract(
-                spectrum,
-                &camera,
-                plan.axis_tables(),
-                |v, k| finish(*v, k),
-                workspace,
-            )?;
+            job.run(plan.axis_tables(), |v, k| finish(*v, k))?;
         }
         DepthCue::Exponential { extinction: r } => {
             if r > plan.max_extinction() {
@@ -107,15 +132,9 @@ pub fn render(
             }
             let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
             let axes = [axes[0]?, axes[1]?, axes[2]?];
-            kernel_width = axes[0].width();
+            kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
             let finish = shading(light, dir, r);
-            extract(
-                spectrum,
-                &camera,
-                [&axes[0], &axes[1], &axes[2]],
-                |v, k| finish(*v, k),
-                workspace,
-            )?;
+            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
         }
         DepthCue::ExponentialConvolved {
             extinction: r,
@@ -127,27 +146,20 @@ pub fn render(
                 width
             };
             kernel_width = w;
-            let mut axes = [ComplexTable::continued(&plan.kernel(), 0.0, 0, 1.0)?.0; 3];
-            for d in 0..3 {
-                axes[d] = ComplexTable::convolved(
+            let axes = [0, 1, 2].map(|d| {
+                ComplexTable::convolved(
                     plan.table(),
                     r * dir[d],
                     plan.dims()[d],
-                    grid[d],
+                    plan.grid()[d],
                     w,
-                    start_degree,
+                    plan.table().degree(),
                     fit_target,
-                )?
-                .0;
-            }
+                )
+            });
+            let axes = [axes[0]?.0, axes[1]?.0, axes[2]?.0];
             let finish = shading(light, dir, r);
-            extract(
-                spectrum,
-                &camera,
-                [&axes[0], &axes[1], &axes[2]],
-                |v, k| finish(*v, k),
-                workspace,
-            )?;
+            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
         }
         DepthCue::Linear { average, slope } => {
             // Jets in the depth variable: coefficient 1 is the transform of q t.
@@ -158,13 +170,7 @@ pub fn render(
                     c.c[0] * slope as f32,
                 )
             });
-            extract(
-                spectrum,
-                &camera,
-                [&axes[0], &axes[1], &axes[2]],
-                |v, k| finish(v, k),
-                workspace,
-            )?;
+            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))?;
         }
         DepthCue::Taylor {
             extinction: r,
@@ -184,30 +190,47 @@ pub fn render(
                 }
                 (sum, lower * (-r) as f32)
             });
-            extract(
-                spectrum,
-                &camera,
-                [&axes[0], &axes[1], &axes[2]],
-                |v, k| finish(v, k),
-                workspace,
-            )?;
+            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))?;
         }
     }
-    let ambient = light.map_or(1.0, |(l, _)| l.ambient);
-    let background = (spectrum.background() as f64 * ambient) as f32;
-    synthesize(
-        &camera,
-        plan.dims(),
-        background,
-        &frame.cue,
-        workspace,
-        image,
-    )?;
     Ok(FrameReport {
         camera,
         kernel_width,
         estimate,
     })
+}
+
+/// The channels of one frame, sliced and transformed with the same kernels.
+struct Channels<'a, 'b, 'c> {
+    spectra: &'a [&'a Spectrum<'a>],
+    images: &'b mut [&'c mut [f32]],
+    camera: &'a Camera,
+    cue: &'a DepthCue,
+    ambient: f64,
+    workspace: &'b mut [Complex32],
+}
+
+impl Channels<'_, '_, '_> {
+    fn run<A: AxisKernel>(
+        &mut self,
+        axes: [&A; 3],
+        finish: impl Fn(&<A::W as Weight>::Acc, [f64; 3]) -> Complex32,
+    ) -> Result<(), Error> {
+        for (spectrum, image) in self.spectra.iter().zip(self.images.iter_mut()) {
+            extract(spectrum, self.camera, axes, &finish, self.workspace)?;
+            let background = (spectrum.background() as f64 * self.ambient) as f32;
+            let dims = spectrum.plan().dims();
+            synthesize(
+                self.camera,
+                dims,
+                background,
+                self.cue,
+                self.workspace,
+                image,
+            )?;
+        }
+        Ok(())
+    }
 }
 
 fn check(plan: &crate::plan::Plan, estimate: f64) -> Result<(), Error> {
