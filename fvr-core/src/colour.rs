@@ -158,6 +158,144 @@ impl TransferFunction {
     }
 }
 
+/// Why a transfer-function text did not parse: the 1-based line and what was wrong there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParseError {
+    /// The line (1-based; 0 for the file as a whole).
+    pub line: usize,
+    /// What is wrong.
+    pub problem: ParseProblem,
+}
+
+/// The kinds of [`ParseError`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParseProblem {
+    /// A line does not hold exactly five numbers.
+    FieldCount,
+    /// A field is not a finite number.
+    NotANumber,
+    /// A colour or opacity is negative.
+    Negative,
+    /// Values are not strictly increasing.
+    Unsorted,
+    /// More than [`MAX_POINTS`] points.
+    TooMany,
+    /// No points at all.
+    Empty,
+}
+
+impl core::fmt::Display for ParseError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let what = match self.problem {
+            ParseProblem::FieldCount => "expected 5 numbers: value red green blue opacity",
+            ParseProblem::NotANumber => "a field is not a finite number",
+            ParseProblem::Negative => "colour and opacity must be >= 0",
+            ParseProblem::Unsorted => "values must increase strictly from line to line",
+            ParseProblem::TooMany => "more than 64 control points",
+            ParseProblem::Empty => "no control points",
+        };
+        if self.line == 0 {
+            write!(f, "transfer function: {what}")
+        } else {
+            write!(f, "transfer function line {}: {what}", self.line)
+        }
+    }
+}
+
+impl TransferFunction {
+    /// Parses the text format:
+    ///
+    /// ```text
+    /// # value   red   green  blue   opacity      ('#' starts a comment)
+    /// -1000     0     0      0      0
+    /// 300       1.0   0.85   0.7    0.02         (fields split by spaces, tabs or commas)
+    /// ```
+    ///
+    /// One control point per line, values strictly increasing, colour and opacity >= 0, at most
+    /// [`MAX_POINTS`] points; blank lines and comments are ignored.
+    pub fn parse(text: &str) -> Result<TransferFunction, ParseError> {
+        let blank = ControlPoint {
+            value: 0.0,
+            colour: [0.0; 3],
+            opacity: 0.0,
+        };
+        let mut points = [blank; MAX_POINTS];
+        let mut len = 0;
+        for (i, raw) in text.lines().enumerate() {
+            let line = i + 1;
+            let content = raw.split('#').next().unwrap_or("");
+            let mut fields = [0.0f32; 5];
+            let mut count = 0;
+            for field in content
+                .split(|c: char| c.is_whitespace() || c == ',')
+                .filter(|f| !f.is_empty())
+            {
+                if count == 5 {
+                    return Err(ParseError {
+                        line,
+                        problem: ParseProblem::FieldCount,
+                    });
+                }
+                let v: f32 = field.parse().map_err(|_| ParseError {
+                    line,
+                    problem: ParseProblem::NotANumber,
+                })?;
+                if !v.is_finite() {
+                    return Err(ParseError {
+                        line,
+                        problem: ParseProblem::NotANumber,
+                    });
+                }
+                fields[count] = v;
+                count += 1;
+            }
+            if count == 0 {
+                continue;
+            }
+            if count != 5 {
+                return Err(ParseError {
+                    line,
+                    problem: ParseProblem::FieldCount,
+                });
+            }
+            if fields[1..].iter().any(|v| *v < 0.0) {
+                return Err(ParseError {
+                    line,
+                    problem: ParseProblem::Negative,
+                });
+            }
+            if len > 0 && points[len - 1].value >= fields[0] {
+                return Err(ParseError {
+                    line,
+                    problem: ParseProblem::Unsorted,
+                });
+            }
+            if len == MAX_POINTS {
+                return Err(ParseError {
+                    line,
+                    problem: ParseProblem::TooMany,
+                });
+            }
+            points[len] = ControlPoint {
+                value: fields[0],
+                colour: [fields[1], fields[2], fields[3]],
+                opacity: fields[4],
+            };
+            len += 1;
+        }
+        if len == 0 {
+            return Err(ParseError {
+                line: 0,
+                problem: ParseProblem::Empty,
+            });
+        }
+        TransferFunction::new(&points[..len]).map_err(|_| ParseError {
+            line: 0,
+            problem: ParseProblem::NotANumber,
+        })
+    }
+}
+
 /// Interleaves up to three channel images (row-major W x H) into an RGB image (H, W, 3),
 /// writing 0 for black channels.
 pub fn interleave(channels: &Channels, images: &[&[f32]], rgb: &mut [f32]) -> Result<(), Error> {
@@ -182,6 +320,7 @@ pub fn interleave(channels: &Channels, images: &[&[f32]], rgb: &mut [f32]) -> Re
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
 
     fn point(value: f32, colour: [f32; 3], opacity: f32) -> ControlPoint {
@@ -230,6 +369,26 @@ mod tests {
         ])
         .unwrap();
         assert_eq!(y.channels().index, [Some(0), Some(0), Some(1)]);
+    }
+
+    #[test]
+    fn parses_the_text_format() {
+        let tf = TransferFunction::parse(
+            "# CT bone\n-1000 0 0 0 0\n\n300, 1.0, 0.85, 0.7, 0.02  # soft\n1500\t1 1 1 0.5\n",
+        )
+        .unwrap();
+        assert_eq!(tf.points().len(), 3);
+        assert_eq!(tf.points()[1].colour, [1.0, 0.85, 0.7]);
+        let err = |t: &str| TransferFunction::parse(t).unwrap_err();
+        assert_eq!(err("1 2 3 4").problem, ParseProblem::FieldCount);
+        assert_eq!(err("1 2 3 4 5 6").problem, ParseProblem::FieldCount);
+        assert_eq!(err("0 0 0 0 0\n1 0 x 0 0").line, 2);
+        assert_eq!(err("1 0 0 0 0\n1 0 0 0 0").problem, ParseProblem::Unsorted);
+        assert_eq!(err("1 0 -1 0 0").problem, ParseProblem::Negative);
+        assert_eq!(err("1 0 inf 0 0").problem, ParseProblem::NotANumber);
+        assert_eq!(err("# nothing\n").problem, ParseProblem::Empty);
+        let many: std::string::String = (0..65).map(|i| std::format!("{i} 1 1 1 1\n")).collect();
+        assert_eq!(err(&many).problem, ParseProblem::TooMany);
     }
 
     #[test]
