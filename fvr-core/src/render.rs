@@ -118,7 +118,17 @@ pub fn render_channels(
         ambient: light.map_or(1.0, |(l, _)| l.ambient),
         workspace,
     };
-    match frame.cue {
+    // Without extinction the exponential and Taylor weights are 1: that is a plain view, and
+    // it costs exactly what one does.
+    let cue = match frame.cue {
+        DepthCue::Exponential { extinction } | DepthCue::Taylor { extinction, .. }
+            if extinction == 0.0 =>
+        {
+            DepthCue::None
+        }
+        cue => cue,
+    };
+    match cue {
         DepthCue::None => {
             let finish = shading(light, dir, 0.0);
             job.run(plan.axis_tables(), |v, k| finish(*v, k))?;
