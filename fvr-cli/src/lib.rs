@@ -2,3 +2,4 @@
 //! fvr-cli: loading, writing and reporting around fvr-core.
 
 pub mod io;
+pub mod spacing;
