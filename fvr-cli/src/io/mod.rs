@@ -33,6 +33,7 @@ mod png_out;
 pub mod raw;
 mod sample;
 
+pub(crate) use atomic::write_atomic;
 pub use npy::write_npy_f32;
 pub use png_out::write_png;
 pub use sample::{Endian, SampleType};

@@ -1,0 +1,42 @@
+//! `fvr info`: what a volume is and what rendering it takes.
+
+use super::Global;
+use crate::cli::InfoCmd;
+use crate::failure::Failure;
+use crate::geometry::largest_default_size;
+use crate::pipeline;
+use crate::report::{InfoMemory, InfoReport, InputReport, MemoryReport, PlanReport, Report};
+use fvr_core::{ImageSize, PlanRequest};
+
+pub fn run(cmd: &InfoCmd, g: Global) -> Result<(), Failure> {
+    let src = pipeline::load(&cmd.input, g.progress())?;
+    // Of the volume as rendered (after any resampling): what `--background auto` splits off.
+    let median = pipeline::border_median(&src.data, src.dims);
+    let req = PlanRequest::default();
+    let (render, render_error) = match pipeline::plan(src.dims, &req) {
+        Ok(plan) => {
+            let side = largest_default_size(src.dims);
+            let size = ImageSize {
+                width: side,
+                height: side,
+            };
+            let m = InfoMemory {
+                tolerance: req.tolerance,
+                image_size: [side, side],
+                plan: PlanReport::new(&plan, None, false),
+                memory: MemoryReport::from(plan.memory(size)),
+            };
+            (Some(m), None)
+        }
+        Err(e) => (None, Some(e.message().to_string())),
+    };
+    InfoReport {
+        command: "info",
+        input: InputReport::new(&src),
+        border_median: median,
+        render,
+        render_error,
+    }
+    .answer(g.json);
+    Ok(())
+}

@@ -1,0 +1,236 @@
+//! `fvr turntable`: N views about an axis from one prepared spectrum.
+//!
+//! All frames are rendered before anything is written, so the tone map can be shared (the
+//! global min..max, or `--window`) and an error while rendering leaves no file. If writing
+//! fails part way, the files this run already wrote are removed again (and the frame folder,
+//! if this run created it).
+
+use super::{check_size, Global};
+use crate::cli::{BackgroundArg, TurntableCmd};
+use crate::failure::{buffer, Failure};
+use crate::geometry;
+use crate::io::write_png;
+use crate::output;
+use crate::pipeline;
+use crate::report::{InputReport, MemoryReport, PlanReport, Report, Times, TurntableReport};
+use fvr_core::{ImageSize, Memory, Spectrum};
+use num_complex::Complex32;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
+    pipeline::check_input(&cmd.input)?;
+    let req = pipeline::plan_request(&cmd.opts)?;
+    let orbit = geometry::orbit(cmd.axis, cmd.elevation, cmd.view, cmd.frames, cmd.opts.up)?;
+    let size = check_size(cmd.opts.size)?;
+    if !(cmd.fps.is_finite() && cmd.fps > 0.0 && cmd.fps <= 1000.0) {
+        return Err(Failure::usage(format!(
+            "--fps {}: the frame rate must be in (0, 1000]",
+            cmd.fps
+        )));
+    }
+    output::check_window(cmd.opts.window)?;
+    let bits = cmd.opts.bits.unwrap_or(8);
+    if let Some(d) = &cmd.out_dir {
+        output::check_dir("--out-dir", d)?;
+    }
+    if let Some(f) = &cmd.apng {
+        output::check_file("--apng", f)?;
+    }
+    if let Some(f) = &cmd.gif {
+        output::check_file("--gif", f)?;
+        if bits == 16 && cmd.out_dir.is_none() {
+            return Err(Failure::usage(
+                "--bits 16: a GIF is 8-bit; use --apng or --out-dir for 16-bit frames",
+            ));
+        }
+    }
+
+    let mut src = pipeline::load(&cmd.input, g.progress())?;
+    let mut times = Times {
+        load: src.load_s,
+        resample: src.resample_s,
+        ..Times::default()
+    };
+    let side = match size {
+        Some(s) => s,
+        None => {
+            let mut n = 0;
+            for v in &orbit.views {
+                n = n.max(geometry::default_size(v, src.dims)?);
+            }
+            [n, n]
+        }
+    };
+    let size = ImageSize {
+        width: side[0],
+        height: side[1],
+    };
+    if cmd.gif.is_some() {
+        output::check_gif_size(size.width, size.height)?;
+    }
+
+    let t = Instant::now();
+    let plan = pipeline::plan(src.dims, &req)?;
+    let size_err = |e| Failure::core(&format!("--size {}x{}", side[0], side[1]), e);
+    // One workspace serves every frame: the largest any of them needs.
+    let mut memory: Option<Memory> = None;
+    let mut largest = [0, 0];
+    for v in &orbit.views {
+        let m = plan.memory_for_view(v, size).map_err(size_err)?;
+        let cam = fvr_core::Camera::new(v, size, src.dims).map_err(size_err)?;
+        largest = [largest[0].max(cam.lu), largest[1].max(cam.lv)];
+        if memory.is_none_or(|old| m.workspace > old.workspace) {
+            memory = Some(m);
+        }
+    }
+    let memory = memory.expect("at least one frame");
+    times.plan = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let bg = pipeline::background(cmd.opts.background);
+    let (spectrum, c) = pipeline::prepare(&plan, &src.data, bg, g.progress())?;
+    times.prepare = Some(t.elapsed().as_secs_f64());
+    src.data = Vec::new();
+    let spectrum =
+        Spectrum::from_parts(&plan, &spectrum, c).map_err(|e| Failure::core("spectrum", e))?;
+
+    let t = Instant::now();
+    let mut workspace = buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?;
+    let n_px = size.width * size.height;
+    let mut frames: Vec<Vec<f32>> = Vec::with_capacity(orbit.views.len());
+    let bar = g
+        .progress()
+        .bar(orbit.views.len() as u64, "rendering frames");
+    for v in &orbit.views {
+        let mut image = buffer(n_px, 0.0f32, "image")?;
+        fvr_core::render(&spectrum, v, size, &mut image, &mut workspace)
+            .map_err(|e| Failure::core("render", e))?;
+        frames.push(image);
+        bar.inc();
+    }
+    bar.finish();
+    times.slice_image = Some(t.elapsed().as_secs_f64());
+    drop(workspace);
+
+    let (window, window_from) = match cmd.opts.window {
+        Some(w) => (w, "--window"),
+        None => {
+            let (lo, hi) = frames
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |acc, f| {
+                    let (lo, hi) = output::min_max(f);
+                    (acc.0.min(lo), acc.1.max(hi))
+                });
+            ([lo as f64, hi as f64], "min..max over all frames")
+        }
+    };
+    let mapped: Vec<Vec<f32>> = frames.iter().map(|f| output::tone_map(f, window)).collect();
+    drop(frames);
+
+    let t = Instant::now();
+    let outputs = write_all(cmd, size, bits, &mapped, g)?;
+    times.write = Some(t.elapsed().as_secs_f64());
+
+    TurntableReport {
+        command: "turntable",
+        input: InputReport::new(&src),
+        frames: orbit.views.len(),
+        axis: cmd.axis,
+        elevation_degrees: cmd.elevation,
+        start: orbit.start,
+        views: orbit.views.iter().map(|v| v.direction).collect(),
+        up_hint: orbit.views[0].up,
+        image_size: side,
+        largest_slice_grid: largest,
+        plan: PlanReport::new(
+            &plan,
+            Some(c),
+            matches!(cmd.opts.background, BackgroundArg::Value(_)),
+        ),
+        memory: MemoryReport::from(memory),
+        window,
+        window_from,
+        bits: if cmd.gif.is_some() && cmd.out_dir.is_none() && cmd.apng.is_none() {
+            8
+        } else {
+            bits
+        },
+        outputs,
+        times,
+        notes: Vec::new(),
+    }
+    .emit(g.json, g.quiet);
+    Ok(())
+}
+
+/// Files written so far, removed again unless the run completes.
+struct Written {
+    files: Vec<PathBuf>,
+    created_dir: Option<PathBuf>,
+    done: bool,
+}
+
+impl Drop for Written {
+    fn drop(&mut self) {
+        if self.done {
+            return;
+        }
+        for f in &self.files {
+            let _ = std::fs::remove_file(f);
+        }
+        if let Some(d) = &self.created_dir {
+            let _ = std::fs::remove_dir(d);
+        }
+    }
+}
+
+fn write_all(
+    cmd: &TurntableCmd,
+    size: ImageSize,
+    bits: u8,
+    frames: &[Vec<f32>],
+    g: Global,
+) -> Result<Vec<String>, Failure> {
+    let (w, h) = (size.width, size.height);
+    let mut written = Written {
+        files: Vec::new(),
+        created_dir: None,
+        done: false,
+    };
+    let fail = |p: &Path, e: std::io::Error| {
+        Failure::internal(format!("{}: cannot write: {e}", p.display()))
+    };
+    let mut outputs = Vec::new();
+    if let Some(dir) = &cmd.out_dir {
+        if !dir.exists() {
+            std::fs::create_dir(dir).map_err(|e| fail(dir, e))?;
+            written.created_dir = Some(dir.clone());
+        }
+        let bar = g.progress().bar(frames.len() as u64, "writing frames");
+        for (k, f) in frames.iter().enumerate() {
+            let p = dir.join(output::frame_name(k, frames.len()));
+            write_png(&p, w, h, 1, bits, f).map_err(|e| fail(&p, e))?;
+            written.files.push(p);
+            bar.inc();
+        }
+        bar.finish();
+        outputs.push(format!(
+            "{} frames in {}",
+            frames.len(),
+            dir.join(output::frame_name(0, frames.len())).display()
+        ));
+    }
+    if let Some(p) = &cmd.apng {
+        output::write_apng(p, w, h, bits, cmd.fps, frames).map_err(|e| fail(p, e))?;
+        written.files.push(p.clone());
+        outputs.push(format!("APNG {}", p.display()));
+    }
+    if let Some(p) = &cmd.gif {
+        output::write_gif(p, w, h, cmd.fps, frames).map_err(|e| fail(p, e))?;
+        written.files.push(p.clone());
+        outputs.push(format!("GIF {}", p.display()));
+    }
+    written.done = true;
+    Ok(outputs)
+}

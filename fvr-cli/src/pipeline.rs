@@ -1,0 +1,287 @@
+//! The steps every command shares: load the input, fix its proportions, plan, prepare.
+//!
+//! Each step checks what it is given before doing anything costly, and returns a [`Failure`]
+//! with one line naming the problem. Nothing here writes a file.
+
+use crate::cli::{BackgroundArg, EndianArg, InputArgs, KernelArg, Phantom, RenderOpts, SpacingArg};
+use crate::failure::{buffer, Failure};
+use crate::io::{self, Endian, LoadOptions, RawSpec};
+use crate::progress::Progress;
+use crate::spacing::{to_isotropic, Resampling};
+use fvr_core::phantom::{demo_blobs, sample, Blob, DEMO_BLOBS};
+use fvr_core::{Background, Error, KernelChoice, KernelFamily, Plan, PlanRequest};
+use num_complex::Complex32;
+use std::time::Instant;
+
+/// A loaded volume, as it will be rendered.
+pub struct Source {
+    /// The file name, or `phantom blobs:N`.
+    pub name: String,
+    /// `NRRD`, `NPY`, ..., or `phantom`.
+    pub format: String,
+    /// The stored sample type.
+    pub dtype: &'static str,
+    /// Dims as stored.
+    pub stored_dims: [usize; 3],
+    /// The spacing used (after `--spacing`).
+    pub spacing: [f64; 3],
+    /// Where the spacing came from: `file`, `command line` or `ignored`.
+    pub spacing_from: &'static str,
+    /// Smallest and largest stored sample.
+    pub range: (f32, f32),
+    /// Dims rendered (after resampling).
+    pub dims: [usize; 3],
+    /// Samples rendered, x fastest.
+    pub data: Vec<f32>,
+    /// What resampling did, if anything.
+    pub resampling: Option<Resampling>,
+    /// Width of one rendered voxel (and pixel) in the file's units.
+    pub pixel: f64,
+    /// The phantom's blobs (their image is known in closed form).
+    pub blobs: Option<[Blob; DEMO_BLOBS]>,
+    /// Seconds spent loading and resampling.
+    pub load_s: f64,
+    pub resample_s: f64,
+}
+
+/// Checks the input options that need no file.
+pub fn check_input(input: &InputArgs) -> Result<(), Failure> {
+    if input.scene.is_some() {
+        return Err(Failure::usage(
+            "--scene (built-in test scenes) is not implemented yet",
+        ));
+    }
+    let r = input.pdb_resolution;
+    if !(r.is_finite() && r > 0.0) {
+        return Err(Failure::usage(format!(
+            "--pdb-resolution {r}: the voxel size must be a positive number of Å"
+        )));
+    }
+    Ok(())
+}
+
+/// Loads the input and resamples it to cubic voxels (unless `--spacing ignore`).
+pub fn load(input: &InputArgs, progress: Progress) -> Result<Source, Failure> {
+    check_input(input)?;
+    let t = Instant::now();
+    let stage = progress.spinner("loading");
+    let mut src = match (&input.input, input.phantom) {
+        (_, Some(Phantom::Blobs(n))) => phantom(n)?,
+        (Some(path), None) => {
+            let opts = LoadOptions {
+                raw: input.dims.map(|dims| RawSpec {
+                    dims,
+                    // clap makes --type required with --dims.
+                    dtype: input.sample_type.unwrap_or(io::SampleType::U8),
+                    endian: match input.endian.unwrap_or(EndianArg::Little) {
+                        EndianArg::Little => Endian::Little,
+                        EndianArg::Big => Endian::Big,
+                    },
+                    offset: input.offset.unwrap_or(0),
+                }),
+                pdb_resolution: input.pdb_resolution,
+                ..LoadOptions::default()
+            };
+            let v = io::load(path, &opts)?;
+            let range = v.range();
+            Source {
+                name: path.display().to_string(),
+                format: v.format.name().to_string(),
+                dtype: v.dtype,
+                stored_dims: v.dims,
+                spacing: v.spacing,
+                spacing_from: "file",
+                range,
+                dims: v.dims,
+                data: v.data,
+                resampling: None,
+                pixel: 1.0,
+                blobs: None,
+                load_s: 0.0,
+                resample_s: 0.0,
+            }
+        }
+        (None, None) => return Err(Failure::usage("no input: give INPUT or --phantom")),
+    };
+    stage.finish();
+    src.load_s = t.elapsed().as_secs_f64();
+
+    match input.spacing {
+        SpacingArg::File => {}
+        SpacingArg::Ignore => {
+            src.spacing = [1.0; 3];
+            src.spacing_from = "ignored";
+        }
+        SpacingArg::Given(s) => {
+            src.spacing = s;
+            src.spacing_from = "command line";
+        }
+    }
+    let t = Instant::now();
+    let cubic = src.spacing.iter().copied().fold(f64::INFINITY, f64::min);
+    src.pixel = cubic;
+    if let Some((data, r)) = to_isotropic(&src.data, src.dims, src.spacing) {
+        src.data = data;
+        src.dims = r.to;
+        src.resampling = Some(r);
+    }
+    src.resample_s = t.elapsed().as_secs_f64();
+    Ok(src)
+}
+
+fn phantom(n: usize) -> Result<Source, Failure> {
+    let dims = [n; 3];
+    let blobs = demo_blobs(dims);
+    let mut data = buffer(n * n * n, 0.0f32, "phantom")?;
+    sample(dims, &blobs, &mut data).map_err(|e| Failure::core("phantom", e))?;
+    let range = data
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    Ok(Source {
+        name: format!("phantom blobs:{n}"),
+        format: "phantom".into(),
+        dtype: "float32",
+        stored_dims: dims,
+        spacing: [1.0; 3],
+        spacing_from: "file",
+        range,
+        dims,
+        data,
+        resampling: None,
+        pixel: 1.0,
+        blobs: Some(blobs),
+        load_s: 0.0,
+        resample_s: 0.0,
+    })
+}
+
+/// The planner request of the render options, checked before any file is read.
+pub fn plan_request(opts: &RenderOpts) -> Result<PlanRequest, Failure> {
+    let eps = opts.tolerance;
+    if !(eps.is_finite() && eps > 0.0 && eps < 1.0) {
+        return Err(Failure::usage(format!(
+            "--tolerance {eps}: the tolerance must be a number in (0, 1), e.g. 1e-3"
+        )));
+    }
+    let kernel = match opts.kernel {
+        KernelArg::Auto => KernelChoice::Auto,
+        KernelArg::Es => KernelChoice::Family(KernelFamily::ExpSemicircle),
+        KernelArg::Pswf => KernelChoice::Family(KernelFamily::Prolate),
+        KernelArg::Trilinear => KernelChoice::Family(KernelFamily::Trilinear),
+        KernelArg::Nearest => KernelChoice::Family(KernelFamily::Nearest),
+    };
+    let classic = matches!(opts.kernel, KernelArg::Trilinear | KernelArg::Nearest);
+    let sigma = opts.sigma.unwrap_or(if classic { 1.0 } else { 2.0 });
+    let ok = sigma.is_finite() && ((1.25..=4.0).contains(&sigma) || (sigma == 1.0 && classic));
+    if !ok {
+        return Err(Failure::usage(format!(
+            "--sigma {sigma}: the oversampling must be in [1.25, 4]{}",
+            if classic {
+                ", or 1"
+            } else {
+                " (1 only with --kernel trilinear or nearest)"
+            }
+        )));
+    }
+    opts.planned
+        .refuse_unimplemented()
+        .map_err(Failure::usage)?;
+    Ok(PlanRequest {
+        tolerance: eps,
+        sigma,
+        kernel,
+        best_effort: opts.best_effort,
+    })
+}
+
+/// Plans for `dims`, with errors in terms of the command line.
+pub fn plan(dims: [usize; 3], req: &PlanRequest) -> Result<Plan, Failure> {
+    Plan::new(dims, req).map_err(|e| match e {
+        Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
+            "--tolerance {requested:e} cannot be reached in f32 with this kernel and sigma \
+             (the best estimate is {best:.1e}); pass --best-effort to accept that"
+        )),
+        Error::GridTooLarge { needed, max } => {
+            let [nx, ny, nz] = dims;
+            Failure::usage(format!(
+                "the volume ({nx}x{ny}x{nz}) is too large: its padded grid needs an FFT of \
+                 length {needed}, above the supported {max}; lower --sigma or crop the volume"
+            ))
+        }
+        e => Failure::core("plan", e),
+    })
+}
+
+/// The core's background choice.
+pub fn background(arg: BackgroundArg) -> Background {
+    match arg {
+        BackgroundArg::Auto => Background::BorderMedian,
+        BackgroundArg::Value(c) => Background::Value(c),
+    }
+}
+
+/// Prepares the spectrum into a fresh buffer (the scratch is freed before returning).
+pub fn prepare(
+    plan: &Plan,
+    data: &[f32],
+    bg: Background,
+    progress: Progress,
+) -> Result<(Vec<Complex32>, f32), Failure> {
+    let zero = Complex32::new(0.0, 0.0);
+    let mut spectrum = buffer(plan.spectrum_len(), zero, "spectrum")?;
+    let mut scratch = buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
+    let stage = progress.spinner("preparing the spectrum (3D FFT)");
+    let c = fvr_core::prepare(plan, data, bg, &mut spectrum, &mut scratch)
+        .map_err(|e| Failure::core("prepare", e))?
+        .background();
+    stage.finish();
+    Ok((spectrum, c))
+}
+
+/// The median of the border voxels (every index at 0 or n-1), the mean of the two middle ones
+/// for an even count: what `Background::BorderMedian` splits off.
+pub fn border_median(data: &[f32], dims: [usize; 3]) -> f32 {
+    let [nx, ny, nz] = dims;
+    let mut v = Vec::new();
+    for iz in 0..nz {
+        for iy in 0..ny {
+            let row = &data[(iz * ny + iy) * nx..][..nx];
+            if iz == 0 || iz == nz - 1 || iy == 0 || iy == ny - 1 {
+                v.extend_from_slice(row);
+            } else {
+                v.push(row[0]);
+                if nx > 1 {
+                    v.push(row[nx - 1]);
+                }
+            }
+        }
+    }
+    let n = v.len();
+    let (_, &mut lower, upper) = v.select_nth_unstable_by((n - 1) / 2, f32::total_cmp);
+    if n % 2 == 1 {
+        lower
+    } else {
+        let upper = upper.iter().copied().fold(f32::INFINITY, f32::min);
+        0.5 * (lower + upper)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn border_median_matches_the_core() {
+        // The core's value is what prepare reports; compare on odd and even border counts.
+        for dims in [[5, 4, 3], [4, 4, 4], [1, 1, 1], [7, 1, 2]] {
+            let n: usize = dims.iter().product();
+            let data: Vec<f32> = (0..n).map(|i| ((i * 7919) % 23) as f32 - 5.0).collect();
+            let plan = Plan::new(dims, &PlanRequest::default()).unwrap();
+            let (_, c) =
+                prepare(&plan, &data, Background::BorderMedian, Progress::new(false)).unwrap();
+            assert_eq!(border_median(&data, dims), c, "{dims:?}");
+        }
+    }
+}

@@ -1,0 +1,536 @@
+//! What a command tells the user: as aligned text on stderr, or as JSON on stdout (`--json`).
+//!
+//! The structures here are the JSON schema; [`Report::text`] renders the same facts for people.
+//! Sizes are exact bytes in JSON and binary units in text; times are seconds.
+
+use crate::pipeline::Source;
+use fvr_core::{Memory, Plan};
+use serde::Serialize;
+use std::io::Write;
+
+#[derive(Serialize, Debug, Clone)]
+pub struct InputReport {
+    pub source: String,
+    pub format: String,
+    pub dtype: &'static str,
+    pub dims: [usize; 3],
+    pub spacing: [f64; 3],
+    pub spacing_from: &'static str,
+    pub value_range: [f32; 2],
+    /// Dims rendered (after resampling to cubic voxels).
+    pub rendered_dims: [usize; 3],
+    /// Axes resampled (`x`, `y`, `z`), empty when none.
+    pub resampled_axes: Vec<&'static str>,
+    /// Width of a rendered voxel (and of a pixel) in the file's units.
+    pub pixel: f64,
+}
+
+impl InputReport {
+    pub fn new(s: &Source) -> Self {
+        InputReport {
+            source: s.name.clone(),
+            format: s.format.clone(),
+            dtype: s.dtype,
+            dims: s.stored_dims,
+            spacing: s.spacing,
+            spacing_from: s.spacing_from,
+            value_range: [s.range.0, s.range.1],
+            rendered_dims: s.dims,
+            resampled_axes: s
+                .resampling
+                .as_ref()
+                .map(|r| r.axes.iter().map(|&a| ["x", "y", "z"][a]).collect())
+                .unwrap_or_default(),
+            pixel: s.pixel,
+        }
+    }
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct PlanReport {
+    pub kernel: &'static str,
+    pub width: usize,
+    pub beta: f64,
+    /// The smallest effective oversampling over the axes.
+    pub sigma: f64,
+    pub grid: [usize; 3],
+    pub estimated_error: f64,
+    pub kernel_error: f64,
+    pub roundoff_error: f64,
+    pub tolerance: f64,
+    /// The background split off (None before prepare).
+    pub background: Option<f32>,
+    pub background_from: &'static str,
+}
+
+impl PlanReport {
+    pub fn new(plan: &Plan, background: Option<f32>, given: bool) -> Self {
+        let k = plan.kernel();
+        let e = plan.estimate();
+        PlanReport {
+            kernel: k.family.name(),
+            width: k.width,
+            beta: k.beta,
+            sigma: plan.sigma(),
+            grid: plan.grid(),
+            estimated_error: e.total(),
+            kernel_error: e.kernel,
+            roundoff_error: e.roundoff,
+            tolerance: plan.tolerance(),
+            background,
+            background_from: if given {
+                "--background"
+            } else {
+                "border median"
+            },
+        }
+    }
+}
+
+#[derive(Serialize, Debug, Clone, Copy)]
+pub struct MemoryReport {
+    pub spectrum_bytes: usize,
+    pub prepare_scratch_bytes: usize,
+    pub workspace_bytes: usize,
+    pub image_bytes: usize,
+    pub total_bytes: usize,
+}
+
+impl From<Memory> for MemoryReport {
+    fn from(m: Memory) -> Self {
+        MemoryReport {
+            spectrum_bytes: m.spectrum_bytes(),
+            prepare_scratch_bytes: m.prepare_scratch_bytes(),
+            workspace_bytes: m.workspace_bytes(),
+            image_bytes: m.image_bytes(),
+            total_bytes: m.total_bytes(),
+        }
+    }
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct ViewReport {
+    pub direction: [f64; 3],
+    pub up_hint: [f64; 3],
+    /// Unit screen axes in volume coordinates.
+    pub right: [f64; 3],
+    pub up: [f64; 3],
+    /// The slice grid Lu x Lv.
+    pub slice_grid: [usize; 2],
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct OutputReport {
+    pub path: String,
+    pub format: &'static str,
+    pub width: usize,
+    pub height: usize,
+    /// PNG bit depth (None for .npy).
+    pub bits: Option<u8>,
+    /// The tone map LOW..HIGH of a PNG.
+    pub window: Option<[f64; 2]>,
+    pub window_from: Option<&'static str>,
+    pub image_min: f32,
+    pub image_max: f32,
+}
+
+/// Seconds per stage; absent stages are null.
+#[derive(Serialize, Debug, Clone, Default)]
+pub struct Times {
+    pub load: f64,
+    pub resample: f64,
+    pub plan: f64,
+    pub prepare: Option<f64>,
+    /// Slice and image (fvr-core's `render`): for a turntable, the sum over frames.
+    pub slice_image: Option<f64>,
+    pub write: Option<f64>,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct RenderReport {
+    pub command: &'static str,
+    pub input: InputReport,
+    pub view: ViewReport,
+    pub plan: PlanReport,
+    pub memory: MemoryReport,
+    pub output: OutputReport,
+    pub times: Times,
+    pub notes: Vec<String>,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct InfoReport {
+    pub command: &'static str,
+    pub input: InputReport,
+    pub border_median: f32,
+    /// The memory of a render at the default tolerance, for any view at the largest default
+    /// image size (the worst case).
+    pub render: Option<InfoMemory>,
+    /// Why the default plan fails, when it does.
+    pub render_error: Option<String>,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct InfoMemory {
+    pub tolerance: f64,
+    pub image_size: [usize; 2],
+    pub plan: PlanReport,
+    pub memory: MemoryReport,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct TurntableReport {
+    pub command: &'static str,
+    pub input: InputReport,
+    pub frames: usize,
+    pub axis: [f64; 3],
+    pub elevation_degrees: f64,
+    pub start: [f64; 3],
+    /// The view direction of each frame (the up hint is `up_hint` for all).
+    pub views: Vec<[f64; 3]>,
+    pub up_hint: [f64; 3],
+    pub image_size: [usize; 2],
+    pub largest_slice_grid: [usize; 2],
+    pub plan: PlanReport,
+    pub memory: MemoryReport,
+    pub window: [f64; 2],
+    pub window_from: &'static str,
+    pub bits: u8,
+    pub outputs: Vec<String>,
+    pub times: Times,
+    pub notes: Vec<String>,
+}
+
+/// `1.5 MiB`.
+pub fn bytes(n: usize) -> String {
+    const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = n as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{n} B")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
+}
+
+/// `412 ms` or `7.12 s`.
+pub fn seconds(s: f64) -> String {
+    if s < 1.0 {
+        format!("{:.0} ms", s * 1e3)
+    } else {
+        format!("{s:.2} s")
+    }
+}
+
+fn dims(d: [usize; 3]) -> String {
+    format!("{}x{}x{}", d[0], d[1], d[2])
+}
+
+/// A number for people: integers as they are, else 5 significant digits, in scientific
+/// notation when very small or very large.
+pub fn num(v: f64) -> String {
+    if v == v.round() && v.abs() < 1e15 {
+        return format!("{v}");
+    }
+    let e = v.abs().log10().floor();
+    if !(-3.0..7.0).contains(&e) {
+        return format!("{v:.4e}");
+    }
+    let decimals = (4.0 - e).max(0.0) as usize;
+    let s = format!("{v:.decimals$}");
+    if decimals == 0 {
+        return s;
+    }
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+fn vec3(v: [f64; 3]) -> String {
+    format!("({}, {}, {})", num(v[0]), num(v[1]), num(v[2]))
+}
+
+fn line(out: &mut String, key: &str, text: String) {
+    out.push_str(&format!("{key:<9}{text}\n"));
+}
+
+fn input_lines(out: &mut String, i: &InputReport) {
+    line(
+        out,
+        "input",
+        format!(
+            "{}: {} {} {}, values {} .. {}",
+            i.source,
+            i.format,
+            i.dtype,
+            dims(i.dims),
+            num(i.value_range[0] as f64),
+            num(i.value_range[1] as f64)
+        ),
+    );
+    let sp = format!(
+        "{} x {} x {}",
+        num(i.spacing[0]),
+        num(i.spacing[1]),
+        num(i.spacing[2])
+    );
+    let text = if i.resampled_axes.is_empty() {
+        format!("{sp} ({}); rendered as stored", i.spacing_from)
+    } else {
+        format!(
+            "{sp} ({}); resampled along {} to {} cubic voxels of {} (Lanczos-3)",
+            i.spacing_from,
+            i.resampled_axes.join(", "),
+            dims(i.rendered_dims),
+            num(i.pixel)
+        )
+    };
+    line(out, "spacing", text);
+}
+
+fn plan_lines(out: &mut String, p: &PlanReport) {
+    let beta = if p.beta > 0.0 {
+        format!(", beta {:.3}", p.beta)
+    } else {
+        String::new()
+    };
+    let bg = match p.background {
+        Some(c) => format!(", background {} ({})", num(c as f64), p.background_from),
+        None => String::new(),
+    };
+    line(
+        out,
+        "plan",
+        format!(
+            "kernel {} w={}{beta}, sigma {:.2}, grid {}{bg}",
+            p.kernel,
+            p.width,
+            p.sigma,
+            dims(p.grid)
+        ),
+    );
+    line(
+        out,
+        "",
+        format!(
+            "estimated error {:.1e} (kernel {:.1e}, f32 {:.1e}; tolerance {:.0e})",
+            p.estimated_error, p.kernel_error, p.roundoff_error, p.tolerance
+        ),
+    );
+}
+
+fn memory_line(out: &mut String, m: &MemoryReport) {
+    line(
+        out,
+        "memory",
+        format!(
+            "spectrum {}, prepare scratch {}, workspace {}, image {} (total {})",
+            bytes(m.spectrum_bytes),
+            bytes(m.prepare_scratch_bytes),
+            bytes(m.workspace_bytes),
+            bytes(m.image_bytes),
+            bytes(m.total_bytes)
+        ),
+    );
+}
+
+fn times_line(out: &mut String, t: &Times, render_label: &str) {
+    let mut parts = vec![format!("load {}", seconds(t.load))];
+    if t.resample > 0.0005 {
+        parts.push(format!("resample {}", seconds(t.resample)));
+    }
+    parts.push(format!("plan {}", seconds(t.plan)));
+    if let Some(p) = t.prepare {
+        parts.push(format!("prepare {}", seconds(p)));
+    }
+    if let Some(r) = t.slice_image {
+        parts.push(format!("{render_label} {}", seconds(r)));
+    }
+    if let Some(w) = t.write {
+        parts.push(format!("write {}", seconds(w)));
+    }
+    line(out, "time", parts.join(", "));
+}
+
+fn notes_lines(out: &mut String, notes: &[String]) {
+    for n in notes {
+        line(out, "note", n.clone());
+    }
+}
+
+/// A report, as text or JSON.
+pub trait Report: Serialize {
+    fn text(&self) -> String;
+
+    fn json(&self) -> String {
+        serde_json::to_string_pretty(self)
+            .unwrap_or_else(|e| format!("{{\"error\": \"cannot format the report: {e}\"}}"))
+    }
+
+    /// A report beside the command's real output: JSON on stdout, or text on stderr unless
+    /// quiet (JSON is printed even then: it was asked for).
+    fn emit(&self, json: bool, quiet: bool) {
+        // A closed pipe (`fvr ... --json | head`) is not worth a failure.
+        if json {
+            let _ = writeln!(std::io::stdout(), "{}", self.json());
+        } else if !quiet {
+            let _ = write!(std::io::stderr(), "{}", self.text());
+        }
+    }
+
+    /// A report that is the command's answer (`fvr info`): on stdout, as JSON or text.
+    fn answer(&self, json: bool) {
+        let _ = if json {
+            writeln!(std::io::stdout(), "{}", self.json())
+        } else {
+            write!(std::io::stdout(), "{}", self.text())
+        };
+    }
+}
+
+impl Report for RenderReport {
+    fn text(&self) -> String {
+        let mut out = String::new();
+        input_lines(&mut out, &self.input);
+        let v = &self.view;
+        line(
+            &mut out,
+            "view",
+            format!(
+                "direction {}, up hint {}; screen right {}, up {}",
+                vec3(v.direction),
+                vec3(v.up_hint),
+                vec3(v.right),
+                vec3(v.up)
+            ),
+        );
+        plan_lines(&mut out, &self.plan);
+        let o = &self.output;
+        line(
+            &mut out,
+            "image",
+            format!(
+                "{}x{} pixels of {}, slice grid {}x{} (Lu x Lv), values {} .. {}",
+                o.width,
+                o.height,
+                num(self.input.pixel),
+                v.slice_grid[0],
+                v.slice_grid[1],
+                num(o.image_min as f64),
+                num(o.image_max as f64)
+            ),
+        );
+        memory_line(&mut out, &self.memory);
+        times_line(&mut out, &self.times, "slice+image");
+        notes_lines(&mut out, &self.notes);
+        let what = match (o.bits, o.window) {
+            (Some(b), Some(w)) => format!(
+                "{b}-bit grey PNG, tone map {} .. {} ({})",
+                num(w[0]),
+                num(w[1]),
+                o.window_from.unwrap_or("")
+            ),
+            _ => "float32 NPY (H, W), the exact image".into(),
+        };
+        line(&mut out, "wrote", format!("{}: {what}", o.path));
+        out
+    }
+}
+
+impl Report for InfoReport {
+    fn text(&self) -> String {
+        let mut out = String::new();
+        input_lines(&mut out, &self.input);
+        line(
+            &mut out,
+            "border",
+            format!("median {}", num(self.border_median as f64)),
+        );
+        if let Some(m) = &self.render {
+            line(
+                    &mut out,
+                    "render",
+                    format!(
+                        "at the default tolerance {:.0e}, any view up to the largest default size {}x{}:",
+                        m.tolerance, m.image_size[0], m.image_size[1]
+                    ),
+                );
+            plan_lines(&mut out, &m.plan);
+            memory_line(&mut out, &m.memory);
+        }
+        if let Some(e) = &self.render_error {
+            line(&mut out, "render", format!("the default plan fails: {e}"));
+        }
+        out
+    }
+}
+
+impl Report for TurntableReport {
+    fn text(&self) -> String {
+        let mut out = String::new();
+        input_lines(&mut out, &self.input);
+        line(
+            &mut out,
+            "orbit",
+            format!(
+                "{} frames about {}, elevation {}°, from {}",
+                self.frames,
+                vec3(self.axis),
+                num(self.elevation_degrees),
+                vec3(self.start)
+            ),
+        );
+        plan_lines(&mut out, &self.plan);
+        line(
+            &mut out,
+            "image",
+            format!(
+                "{}x{} pixels of {}, slice grid up to {}x{}",
+                self.image_size[0],
+                self.image_size[1],
+                num(self.input.pixel),
+                self.largest_slice_grid[0],
+                self.largest_slice_grid[1]
+            ),
+        );
+        memory_line(&mut out, &self.memory);
+        times_line(&mut out, &self.times, "slice+image (all frames)");
+        notes_lines(&mut out, &self.notes);
+        line(
+            &mut out,
+            "wrote",
+            format!(
+                "{}-bit grey, one tone map {} .. {} ({}): {}",
+                self.bits,
+                num(self.window[0]),
+                num(self.window[1]),
+                self.window_from,
+                self.outputs.join(", ")
+            ),
+        );
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units() {
+        assert_eq!(bytes(512), "512 B");
+        assert_eq!(bytes(3 << 20), "3.0 MiB");
+        assert_eq!(seconds(0.4124), "412 ms");
+        assert_eq!(seconds(7.123), "7.12 s");
+        assert_eq!(num(0.9570312), "0.95703");
+        assert_eq!(num(2.0), "2");
+        assert_eq!(num(-262144.0), "-262144");
+        assert_eq!(num(-257140.046875), "-257140");
+        assert_eq!(num(1.5), "1.5");
+        assert_eq!(num(13.856779098510742), "13.857");
+        assert_eq!(num(7.2e-23), "7.2000e-23");
+        assert_eq!(num(-0.00025581), "-2.5581e-4");
+    }
+}
