@@ -94,7 +94,9 @@ aligned with it. All frames share one tone map: --window, or the min and max ove
 /// Where the volume comes from (shared by every subcommand).
 #[derive(Args, Debug, Clone)]
 #[command(next_help_heading = "Input")]
-#[command(group(ArgGroup::new("source").required(true).args(["input", "phantom", "scene"])))]
+// Not `required`: clap would print the hidden --scene in every usage line. A missing input is
+// reported by `pipeline::check_input` instead.
+#[command(group(ArgGroup::new("source").args(["input", "phantom", "scene"])))]
 pub struct InputArgs {
     /// Volume file: .npy, .nrrd/.nhdr, .nii[.gz], .mrc/.map/.ccp4/.mrcs/.rec, .pdb/.ent (.gz
     /// accepted), or a headerless file with --dims

@@ -25,7 +25,7 @@ pub struct Source {
     pub stored_dims: [usize; 3],
     /// The spacing used (after `--spacing`).
     pub spacing: [f64; 3],
-    /// Where the spacing came from: `file`, `command line` or `ignored`.
+    /// Where the spacing came from: `file`, `command line`, `ignored` or `built in`.
     pub spacing_from: &'static str,
     /// Smallest and largest stored sample.
     pub range: (f32, f32),
@@ -46,6 +46,11 @@ pub struct Source {
 
 /// Checks the input options that need no file.
 pub fn check_input(input: &InputArgs) -> Result<(), Failure> {
+    if input.input.is_none() && input.phantom.is_none() && input.scene.is_none() {
+        return Err(Failure::usage(
+            "no input: give INPUT (a volume file) or --phantom blobs[:N]; see --help",
+        ));
+    }
     if input.scene.is_some() {
         return Err(Failure::usage(
             "--scene (built-in test scenes) is not implemented yet",
@@ -101,7 +106,8 @@ pub fn load(input: &InputArgs, progress: Progress) -> Result<Source, Failure> {
                 resample_s: 0.0,
             }
         }
-        (None, None) => return Err(Failure::usage("no input: give INPUT or --phantom")),
+        // check_input above refuses this already.
+        (None, None) => return Err(Failure::usage("no input")),
     };
     stage.finish();
     src.load_s = t.elapsed().as_secs_f64();
@@ -145,7 +151,7 @@ fn phantom(n: usize) -> Result<Source, Failure> {
         dtype: "float32",
         stored_dims: dims,
         spacing: [1.0; 3],
-        spacing_from: "file",
+        spacing_from: "built in",
         range,
         dims,
         data,

@@ -341,6 +341,25 @@ fn png_with_a_window_in_physical_proportions() {
     r.ok();
     println!("{}", r.stderr);
     assert!(r.stderr.contains("up is 0,0,1"));
+    // Only the report: the progress bars (prepare takes over half a second here) stay hidden
+    // when stderr is not a terminal.
+    for l in r.stderr.lines() {
+        let key = l.split_whitespace().next().unwrap_or("");
+        let known = [
+            "input",
+            "spacing",
+            "view",
+            "plan",
+            "estimated",
+            "image",
+            "memory",
+        ];
+        let more = ["time", "note", "wrote"];
+        assert!(
+            known.contains(&key) || more.contains(&key),
+            "unexpected line {l:?}"
+        );
+    }
     let (j, w, h, img) = render(&shared("ct_head.nrrd"), &npy_path, &["--view=0,1,0"]);
     assert_eq!(j["view"]["up"], serde_json::json!([0.0, 0.0, 1.0]));
     let (pw, ph, bits, px) = read_png(&png_path);
