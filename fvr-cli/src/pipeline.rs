@@ -199,6 +199,7 @@ pub fn plan_request(opts: &RenderOpts) -> Result<PlanRequest, Failure> {
         sigma,
         kernel,
         best_effort: opts.best_effort,
+        ..PlanRequest::default()
     })
 }
 

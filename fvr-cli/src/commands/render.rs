@@ -75,7 +75,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     let t = Instant::now();
     let mut image = buffer(memory.image, 0.0f32, "image")?;
     let mut workspace = buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?;
-    let camera = fvr_core::render(&spectrum, &view, size, &mut image, &mut workspace)
+    let camera = fvr_core::render_plain(&spectrum, &view, size, &mut image, &mut workspace)
         .map_err(|e| Failure::core("render", e))?;
     times.slice_image = Some(t.elapsed().as_secs_f64());
     drop(workspace);

@@ -104,7 +104,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
         .bar(orbit.views.len() as u64, "rendering frames");
     for v in &orbit.views {
         let mut image = buffer(n_px, 0.0f32, "image")?;
-        fvr_core::render(&spectrum, v, size, &mut image, &mut workspace)
+        fvr_core::render_plain(&spectrum, v, size, &mut image, &mut workspace)
             .map_err(|e| Failure::core("render", e))?;
         frames.push(image);
         bar.inc();
