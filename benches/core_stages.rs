@@ -9,7 +9,10 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use fvr_core::image::synthesize;
 use fvr_core::phantom::{closed_form_image, demo_blobs, sample};
 use fvr_core::slice::{extract, slice_len};
-use fvr_core::{prepare, Background, Camera, DepthCue, ImageSize, Plan, PlanRequest, View};
+use fvr_core::{
+    prepare, Background, Camera, DepthCue, ImageSize, KernelChoice, KernelFamily, Plan,
+    PlanRequest, View,
+};
 use num_complex::Complex32;
 use std::hint::black_box;
 
@@ -40,14 +43,33 @@ fn stages(c: &mut Criterion) {
         let cam = Camera::new(&view, size, dims).unwrap();
         let mut want = vec![0.0f32; n * n];
         closed_form_image(&blobs, &cam, 0.0, &mut want).unwrap();
-        for eps in TOLERANCES {
-            let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+        let mut configs: Vec<(String, PlanRequest)> = TOLERANCES
+            .iter()
+            .map(|&eps| (format!("eps{eps:e}"), PlanRequest::tolerance(eps)))
+            .collect();
+        // The classic FVR baselines: no padding, no deapodization.
+        for (name, family) in [
+            ("nearest", KernelFamily::Nearest),
+            ("trilinear", KernelFamily::Trilinear),
+        ] {
+            configs.push((
+                name.to_string(),
+                PlanRequest {
+                    sigma: 1.0,
+                    kernel: KernelChoice::Family(family),
+                    best_effort: true,
+                    ..PlanRequest::default()
+                },
+            ));
+        }
+        for (label, request) in configs {
+            let plan = Plan::new(dims, &request).unwrap();
             let mem = plan.memory_for_view(&view, size).unwrap();
             let mut spec = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
             let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
             let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
             let mut img = vec![0.0f32; n * n];
-            let id = format!("n{n}/eps{eps:e}");
+            let id = format!("n{n}/{label}");
             let mut group = c.benchmark_group("core");
             group.sample_size(if n >= 128 { 10 } else { 20 });
             group.bench_function(BenchmarkId::new("prepare", &id), |b| {
@@ -75,7 +97,7 @@ fn stages(c: &mut Criterion) {
             let slice: Vec<Complex32> = ws[..slice_len(cam.lu, cam.lv)].to_vec();
             synthesize(&cam, dims, 0.0, &DepthCue::None, &mut ws, &mut img).unwrap();
             eprintln!(
-                "config n={n} eps={eps:e}: kernel {} w={} beta={:.2} sigma={:.2} grid {:?} slice {}x{} | est {:.2e} measured {:.2e} vs closed form | spectrum {} B, prepare scratch {} B, workspace {} B, image {} B",
+                "config n={n} {label}: kernel {} w={} beta={:.2} sigma={:.2} grid {:?} slice {}x{} | est {:.2e} measured {:.2e} vs closed form | spectrum {} B, prepare scratch {} B, workspace {} B, image {} B",
                 plan.kernel().family.name(),
                 plan.kernel().width,
                 plan.kernel().beta,
