@@ -308,6 +308,70 @@ fn matches_the_fourier_renderer() {
     }
 }
 
+#[test]
+fn matches_the_fourier_renderer_with_extinction_and_shading() {
+    // The depth-cue issue's target: spatial (homogeneous R, band-limited) against Fourier
+    // within 1e-4, and the shading of the same linear model (ambient q + diffuse L.grad q).
+    use fvr_core::{prepare, render, Background, DepthCue, Frame, Light, Plan, PlanRequest};
+    use num_complex::Complex32;
+    let dims = [30, 28, 32];
+    let (_, vol) = blob_case(dims, 17);
+    let light = Light {
+        direction: [0.5, 0.7, -0.4],
+        ambient: 0.3,
+        diffuse: 0.8,
+    };
+    for (r, lit) in [
+        (0.1, None),
+        (0.2, None),
+        (0.0, Some(light)),
+        (0.1, Some(light)),
+    ] {
+        let plan = Plan::new(
+            dims,
+            &PlanRequest {
+                max_extinction: r,
+                ..PlanRequest::tolerance(1e-6)
+            },
+        )
+        .unwrap();
+        let mut spec = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
+        let mut scr = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
+        let spectrum = prepare(&plan, &vol, Background::Value(0.0), &mut spec, &mut scr).unwrap();
+        for view in views(2, 9).iter().skip(6) {
+            let size = covering_size(view, dims);
+            let mut ws =
+                vec![Complex32::new(0.0, 0.0); plan.memory_for_view(view, size).unwrap().workspace];
+            let mut fourier = vec![0.0f32; size.width * size.height];
+            let frame = Frame {
+                view: *view,
+                size,
+                cue: DepthCue::Exponential { extinction: r },
+                light: lit,
+            };
+            let rep = render(&spectrum, &frame, &mut fourier, &mut ws).unwrap();
+            let rc = RayCast {
+                opacity: homogeneous(r),
+                light: lit,
+                ..RayCast::new(&vol, dims)
+            };
+            let img = cast(&rc, &rep.camera);
+            let want: Vec<f64> = fourier.iter().map(|&v| v as f64).collect();
+            let err = rel_l2(&img, &want);
+            println!(
+                "R {r} light {}: view {:?}: spatial vs Fourier {err:.2e}",
+                lit.is_some(),
+                view.direction
+            );
+            assert!(
+                err <= 1e-4,
+                "R {r} light {lit:?} view {:?}: {err:.3e}",
+                view.direction
+            );
+        }
+    }
+}
+
 /// Fitted order p of err(step) ~ step^p by least squares on logs.
 fn order(steps: &[f64], errs: &[f64]) -> f64 {
     let n = steps.len() as f64;

@@ -148,6 +148,53 @@ impl AnyField<'_> {
     }
 }
 
+/// Totsuka-Levoy shading of the emission: `ambient g + diffuse L.grad g`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shade {
+    /// Weight of the unshaded emission.
+    pub ambient: f64,
+    /// Weight of the gradient term.
+    pub diffuse: f64,
+    /// Unit light direction L.
+    pub light: [f64; 3],
+}
+
+/// The emission the rays integrate: the interpolant, optionally shaded.
+#[derive(Clone, Copy, Debug)]
+pub struct Emission<'a> {
+    /// The interpolated `q - c`.
+    pub field: AnyField<'a>,
+    /// Shading, if any.
+    pub shade: Option<Shade>,
+}
+
+/// Step of the central differences for the gradient: truncation ~h^2/6 times the third
+/// derivative, roundoff ~1e-16 |g| / h, both far below what the reference needs.
+const GRADIENT_STEP: f64 = 1e-3;
+
+impl Emission<'_> {
+    /// The emission at world point `p`.
+    #[inline]
+    pub fn value(&self, p: [f64; 3]) -> f64 {
+        let g = self.field.value(p);
+        match self.shade {
+            None => g,
+            Some(s) => {
+                let mut grad = 0.0;
+                for k in 0..3 {
+                    if s.light[k] != 0.0 {
+                        let (mut a, mut b) = (p, p);
+                        a[k] += GRADIENT_STEP;
+                        b[k] -= GRADIENT_STEP;
+                        grad += s.light[k] * (self.field.value(a) - self.field.value(b));
+                    }
+                }
+                s.ambient * g + s.diffuse * grad / (2.0 * GRADIENT_STEP)
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

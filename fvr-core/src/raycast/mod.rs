@@ -76,7 +76,7 @@ use core::ops::Range;
 
 use crate::camera::{box_chord, Camera};
 use crate::error::{Buffer, Error};
-use field::{AnyField, Field};
+use field::{AnyField, Emission, Field, Shade};
 use ray::{Absorber, Chord};
 use rules::Rules;
 
@@ -165,6 +165,9 @@ pub struct RayCast<'a> {
     /// Divide each pixel by `1 - beta_final` (the paper's `p_final / (1 - beta_final)`);
     /// pixels whose ray is not attenuated at all (`beta_final = 1`) are left as they are.
     pub normalise: bool,
+    /// Totsuka-Levoy shading `ambient q + diffuse L.grad q` of the interpolant (the same
+    /// linear model the Fourier renderer shades with); the background counts as ambient only.
+    pub light: Option<crate::cue::Light>,
 }
 
 /// What a render did.
@@ -237,6 +240,7 @@ impl<'a> RayCast<'a> {
             integration: Integration::Continuous { tolerance: 1e-6 },
             interpolation: Interpolation::BandLimited,
             normalise: false,
+            light: None,
         }
     }
 
@@ -350,16 +354,27 @@ impl<'a> RayCast<'a> {
                 gam.map(|g| AnyField::Coefficients(Field::new(g, self.dims, degree, 0.0))),
             )
         };
+        let shade = match self.light {
+            Some(l) => Some(Shade {
+                ambient: l.ambient,
+                diffuse: l.diffuse,
+                light: l.unit()?,
+            }),
+            None => None,
+        };
         Ok(Prepared {
             dims: self.dims,
             degree,
-            background: c,
+            background: c * shade.map_or(1.0, |s| s.ambient),
             extinction: match self.opacity {
                 Opacity::Homogeneous { extinction } => extinction,
                 Opacity::Density { .. } => 0.0,
             },
             gamma_max,
-            emission,
+            emission: Emission {
+                field: emission,
+                shade,
+            },
             gamma,
             integration: self.integration,
             normalise: self.normalise,
@@ -389,7 +404,7 @@ pub struct Prepared<'a> {
     background: f64,
     extinction: f64,
     gamma_max: f64,
-    emission: AnyField<'a>,
+    emission: Emission<'a>,
     gamma: Option<AnyField<'a>>,
     integration: Integration,
     normalise: bool,

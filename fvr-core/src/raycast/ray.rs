@@ -11,7 +11,7 @@
 //! - Density gamma: `I = ∫ (g + c) exp(-∫_{t0}^{t} gamma) dt` (the paper's eq. 5 with t from
 //!   the entry point), all numerically.
 
-use super::field::AnyField as Field;
+use super::field::{AnyField as Field, Emission};
 use super::rules::Rules;
 
 /// What absorbs along the ray.
@@ -73,7 +73,7 @@ fn box_weight(r: f64, len: f64) -> f64 {
 pub fn continuous(
     chord: &Chord,
     dims: [usize; 3],
-    emission: &Field,
+    emission: &Emission,
     absorber: Absorber,
     background: f64,
     rules: &Rules,
@@ -168,7 +168,7 @@ pub fn continuous(
 /// `p_out = p_in + p_k beta_in`, `beta_out = beta_in beta_k`.
 pub fn discrete(
     chord: &Chord,
-    emission: &Field,
+    emission: &Emission,
     absorber: Absorber,
     background: f64,
     step: f64,
