@@ -161,7 +161,7 @@ impl ComplexTable {
                     let u = 0.5 * (nodes[q] + 1.0);
                     let tau = tap_argument(w, tap, u);
                     let kappa = (s - tau) / m as f64;
-                    acc += dirichlet(a, kappa, n) * (0.5 * weights[q] * table.value(tap, u));
+                    acc += depth_kernel(a, kappa, n, m) * (0.5 * weights[q] * table.value(tap, u));
                 }
             }
             acc / m as f64
@@ -236,6 +236,31 @@ pub(crate) fn dirichlet(a: f64, kappa: f64, n: usize) -> Complex64 {
     let nf = n as f64;
     // sinh(n z) / sinh(z) = n sinhc(n z) / sinhc(z): finite, n, at z = 0.
     sinhc(half * nf) / sinhc(half) * nf
+}
+
+/// The DTFT of the depth weight over one period of the padded grid, the paper's B. Only the n
+/// sample positions meet data, so the weight in the padding is free: it is held at its value
+/// at the nearer face, `exp(-a clamp(x, x_min, x_max))`. Over the whole period B is then a
+/// discrete delta at R = 0 (the widened filter reduces to the kernel itself), and it does not
+/// grow into the padding for R > 0.
+pub(crate) fn depth_kernel(a: f64, kappa: f64, n: usize, m: usize) -> Complex64 {
+    let x_max = (n as f64 - 1.0) * 0.5;
+    let pad = m.saturating_sub(n);
+    let (above, below) = (pad / 2, pad - pad / 2);
+    let rho = Complex64::new(0.0, -2.0 * core::f64::consts::PI * kappa).exp();
+    let phase = |x: f64| Complex64::new(0.0, -2.0 * core::f64::consts::PI * kappa * x).exp();
+    // sum_{k=1}^{p} z^k, exact for z = 1.
+    let geometric = |z: Complex64, p: usize| -> Complex64 {
+        if (z - 1.0).norm() < 1e-9 {
+            Complex64::new(p as f64, 0.0)
+        } else {
+            z * (Complex64::new(1.0, 0.0) - z.powu(p as u32)) / (Complex64::new(1.0, 0.0) - z)
+        }
+    };
+    let inside = dirichlet(a, kappa, n);
+    let top = phase(x_max) * geometric(rho, above) * libm::exp(-a * x_max);
+    let bottom = phase(-x_max) * geometric(rho.conj(), below) * libm::exp(a * x_max);
+    inside + top + bottom
 }
 
 /// sinh(z) / z, with full relative accuracy near 0 (and 1 at 0).
@@ -331,6 +356,32 @@ mod tests {
             let j = ev.jet(x, 3);
             let want = Complex64::new(j.coeff(0) - d * d * j.coeff(2), -d * j.coeff(1));
             assert!((z - want).norm() < 1e-8, "x={x}: {z} vs {want}");
+        }
+    }
+
+    #[test]
+    fn depth_kernel_matches_direct_sum() {
+        for (a, kappa, n, m) in [
+            (0.0, 0.013, 5, 16),
+            (0.2, 0.31, 8, 16),
+            (-0.1, 0.07, 13, 32),
+        ] {
+            let x_max = (n as f64 - 1.0) * 0.5;
+            let pad = m - n;
+            let (above, below) = (pad / 2, pad - pad / 2);
+            let direct: Complex64 = (0..m)
+                .map(|i| {
+                    let x = i as f64 - below as f64 - x_max;
+                    let t = x.clamp(-x_max, x_max);
+                    Complex64::new(-a * t, -2.0 * core::f64::consts::PI * kappa * x).exp()
+                })
+                .sum();
+            let _ = above;
+            let got = depth_kernel(a, kappa, n, m);
+            assert!(
+                (got - direct).norm() < 1e-9 * direct.norm().max(1.0),
+                "{a} {kappa} {n} {m}"
+            );
         }
     }
 
