@@ -228,6 +228,26 @@ pub fn load(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
     decode(&bytes, format, opts, Some(dir), gz_name).map_err(fail)
 }
 
+/// Reads a PDB file (gzip too) as `K` density grids, atom `a` weighing `weight(a)[k]` in grid
+/// k ([`pdb::read_weighted`]); `bytes`, when given, stand for the file's content.
+pub fn load_pdb_weighted<const K: usize>(
+    path: &Path,
+    bytes: Option<&[u8]>,
+    opts: &LoadOptions,
+    weight: impl Fn(&pdb::Atom) -> [f64; K],
+) -> Result<pdb::Densities<K>, LoadError> {
+    let fail = |m: String| LoadError::new(Some(path), Some(Format::Pdb), m);
+    let owned;
+    let bytes = match bytes {
+        Some(b) => b,
+        None => {
+            owned = read_file(path, opts.max_bytes).map_err(fail)?;
+            &owned
+        }
+    };
+    pdb::read_weighted(bytes, opts, weight).map_err(fail)
+}
+
 /// [`load`] from memory. A detached NRRD header is an error here, since its data is elsewhere,
 /// and raw data is never taken for gzip (there is no name to say so); nothing touches the file
 /// system, so this is the entry point for fuzzing.

@@ -13,6 +13,9 @@
 //! evaluated out to 4σ, and the grid extends 4σ_max + h beyond the outermost atoms, so the
 //! border is ~0 (below 3.4e-4 of an atom's peak); the atoms' bounding box is centred in it.
 //!
+//! [`read_weighted`] gives several grids of one model at once, each atom weighted per grid (the
+//! CPK-coloured emission of `--scene molecule:FILE`); the plain reader is its electron density.
+//!
 //! Element from columns 77–78; when blank (or digits, as in old files that number their lines
 //! in columns 73–80), from the atom name by the PDB convention (the name
 //! is left-aligned in column 13 only for two-letter elements; those are recognised in HETATM
@@ -80,13 +83,60 @@ const DEFAULT_RADIUS: f64 = 2.0;
 /// Gaussians are cut off, and the grid padded, at this many σ.
 const CUTOFF_SIGMAS: f64 = 4.0;
 
-struct Atom {
-    pos: [f64; 3],
-    weight: f64,
-    radius: f64,
+/// One atom of a model, as the density grid uses it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Atom {
+    /// Position in Å.
+    pub pos: [f64; 3],
+    /// Atomic number Z.
+    pub element: u32,
+    /// Occupancy (1 when the file leaves it blank).
+    pub occupancy: f64,
+    /// Van der Waals radius in Å ([`BONDI_RADII`], or 2.0).
+    pub radius: f64,
+}
+
+impl Atom {
+    /// The element symbol, e.g. `"C"`, `"Fe"`.
+    pub fn symbol(&self) -> &'static str {
+        SYMBOLS[(self.element as usize).clamp(1, SYMBOLS.len()) - 1]
+    }
+}
+
+/// `K` density grids of one model on one lattice: channel k samples
+/// `sum_atoms weight_k(atom) g_atom`, `g_atom` the atom's normalised Gaussian.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Densities<const K: usize> {
+    /// `[nx, ny, nz]`, x fastest.
+    pub dims: [usize; 3],
+    /// Voxel size in Å (the same along every axis).
+    pub voxel: f64,
+    /// The grids.
+    pub channels: [Vec<f32>; K],
+    /// Atoms read.
+    pub atoms: usize,
 }
 
 pub(super) fn read(bytes: &[u8], opts: &LoadOptions) -> Result<Volume, String> {
+    // Electrons: each atom weighs Z times its occupancy.
+    let d = read_weighted(bytes, opts, |a: &Atom| [a.element as f64 * a.occupancy])?;
+    let [grid] = d.channels;
+    Ok(Volume {
+        dims: d.dims,
+        spacing: [d.voxel; 3],
+        data: grid,
+        format: Format::Pdb,
+        dtype: SampleType::F32.name(),
+    })
+}
+
+/// The text of a PDB file (inflated when gzip-compressed) as `K` density grids, atom `a`
+/// weighing `weight(a)[k]` in grid k (the module's Gaussians, grid and cut-off for all).
+pub fn read_weighted<const K: usize>(
+    bytes: &[u8],
+    opts: &LoadOptions,
+    weight: impl Fn(&Atom) -> [f64; K],
+) -> Result<Densities<K>, String> {
     let h = opts.pdb_resolution;
     if !(h.is_finite() && h > 0.0) {
         return Err(format!(
@@ -127,14 +177,15 @@ pub(super) fn read(bytes: &[u8], opts: &LoadOptions) -> Result<Volume, String> {
         dims[axis] = intervals as usize + 1;
         origin[axis] = (lo + hi) / 2.0 - (dims[axis] - 1) as f64 / 2.0 * h;
     }
-    Layout::new(dims, SampleType::F32, opts.max_bytes)
+    // K grids share the budget.
+    Layout::new(dims, SampleType::F32, opts.max_bytes / K.max(1) as u64)
         .map_err(|e| format!("density grid: {e} (pdb_resolution {h} Å)"))?;
 
     let [nx, ny, _] = dims;
-    let mut grid = vec![0f32; dims.iter().product()];
+    let mut grids: [Vec<f32>; K] = std::array::from_fn(|_| vec![0f32; dims.iter().product()]);
     for atom in &atoms {
         let s = sigma(atom);
-        let amplitude = atom.weight / ((2.0 * std::f64::consts::PI).powf(1.5) * s.powi(3));
+        let norm = (2.0 * std::f64::consts::PI).powf(1.5) * s.powi(3);
         let [wx, wy, wz] = [0, 1, 2].map(|axis| {
             let c = (atom.pos[axis] - origin[axis]) / h;
             let r = CUTOFF_SIGMAS * s / h;
@@ -148,22 +199,27 @@ pub(super) fn read(bytes: &[u8], opts: &LoadOptions) -> Result<Volume, String> {
                 .collect();
             (first, w)
         });
-        for (k, &fz) in wz.1.iter().enumerate() {
-            let fz = fz * amplitude as f32;
-            for (j, &fy) in wy.1.iter().enumerate() {
-                let row = nx * (wy.0 + j + ny * (wz.0 + k)) + wx.0;
-                for (v, &fx) in grid[row..row + wx.1.len()].iter_mut().zip(&wx.1) {
-                    *v += fz * fy * fx;
+        for (grid, weight) in grids.iter_mut().zip(weight(atom)) {
+            if weight == 0.0 {
+                continue;
+            }
+            let amplitude = (weight / norm) as f32;
+            for (k, &fz) in wz.1.iter().enumerate() {
+                let fz = fz * amplitude;
+                for (j, &fy) in wy.1.iter().enumerate() {
+                    let row = nx * (wy.0 + j + ny * (wz.0 + k)) + wx.0;
+                    for (v, &fx) in grid[row..row + wx.1.len()].iter_mut().zip(&wx.1) {
+                        *v += fz * fy * fx;
+                    }
                 }
             }
         }
     }
-    Ok(Volume {
+    Ok(Densities {
         dims,
-        spacing: [h; 3],
-        data: grid,
-        format: Format::Pdb,
-        dtype: SampleType::F32.name(),
+        voxel: h,
+        channels: grids,
+        atoms: atoms.len(),
     })
 }
 
@@ -238,7 +294,8 @@ fn parse_atom(line: &[u8], hetatm: bool, n: usize) -> Result<Atom, String> {
     })?;
     Ok(Atom {
         pos,
-        weight: z as f64 * occupancy,
+        element: z,
+        occupancy,
         radius,
     })
 }
