@@ -5,9 +5,10 @@
 //! those errors can name the flag and its value the way the user wrote them.
 //!
 //! The options every renderer shares live in [`RenderOpts`], flattened into `render` and
-//! `turntable`; options planned for later ([`PlannedOpts`]: depth cues, transfer functions,
-//! lighting, precision, backends, threads) are parsed already, hidden from `--help`, and refused
-//! with a one-line error until they are implemented, so they land in one place.
+//! `turntable`: among them [`LookOpts`] (depth cue, extinction, shading, transfer function),
+//! resolved into fvr-core's cue and light by [`crate::look`]. Options planned for later
+//! ([`PlannedOpts`]: precision, backends, threads) are parsed already, hidden from `--help`, and
+//! refused with a one-line error until they are implemented, so they land in one place.
 
 use crate::io::SampleType;
 use clap::{ArgGroup, Args, Parser, Subcommand, ValueEnum};
@@ -18,12 +19,16 @@ Examples:
   fvr render --phantom blobs --view 1,1,1 --out blobs.png
   fvr render ct_head.nrrd --view 0,1,0 --window=-300000,-100000 --out head.png
   fvr render ct_head.nrrd --view 0,0,1 --tolerance 1e-5 --out head.npy --json
-  fvr render scan.raw --dims 256,256,108 --type int16 --endian big --view 1,0,0 --out s.png
+  fvr render --scene sphere-plane --view 0,0,1 --cue exp --extinction 0.1 --out sp.png
+  fvr render ct_head.nrrd --tf examples/ct_bone.tf --view 0,1,0 --extinction 0.01 --out c.png
   fvr info ct_head.nrrd
   fvr turntable ct_head.nrrd --axis 0,0,1 --frames 36 --apng head_turn.png
+  fvr demo out/demo
 
-The image is the line integral I(b) of DESIGN.md section 2: one pixel per voxel, volume centred
-on the origin, row 0 at the top. Exit status: 0 ok, 2 bad usage or input, 1 internal failure.";
+The image is I(b) = integral q(b + tV) w(t) dt of DESIGN.md section 2, with w = 1 (the X-ray
+projection) or a depth cue such as exp(-R t): one pixel per voxel, volume centred on the
+origin, t = 0 at the centre, row 0 at the top. Exit status: 0 ok, 2 bad usage or input, 1
+internal failure.";
 
 /// fvr: Fourier volume rendering (X-ray images of volumes).
 #[derive(Parser, Debug)]
@@ -58,9 +63,9 @@ pub enum Command {
     /// Render N views around an axis from one prepared spectrum: PNG frames, APNG or GIF
     #[command(after_help = TURNTABLE_EXAMPLES)]
     Turntable(TurntableCmd),
-    /// (planned) the paper's test scenes
-    #[command(hide = true)]
-    Demo(PlannedCmd),
+    /// The paper's test scenes, each beside the spatial ray caster's image of the same view
+    #[command(after_help = DEMO_EXAMPLES)]
+    Demo(DemoCmd),
     /// (planned) timing and accuracy of the stages
     #[command(hide = true)]
     Bench(PlannedCmd),
@@ -72,7 +77,20 @@ Examples:
   fvr render ct_head.nrrd --view 0,1,0 --window=-300000,-100000 --bits 16 --out head.png
   fvr render ct_head.nrrd --view 0,0,1 --spacing ignore --tolerance 1e-5 --out head.npy
   fvr render 1hpv.pdb --pdb-resolution 0.5 --view 1,1,0 --out protease.png
-  fvr render scan.raw --dims 256,256,108 --type int16 --endian big --view 1,0,0 --out s.png";
+  fvr render scan.raw --dims 256,256,108 --type int16 --endian big --view 1,0,0 --out s.png
+  fvr render --phantom blobs --view 0,0,1 --cue exp --extinction 0.05 --out cued.npy
+  fvr render --scene sphere-plane:64 --view 0,0,-1 --extinction 0.094 --bits 16 --out sp.png
+  fvr render --scene molecule:1hpv.pdb --view 1,1,0 --extinction 0.05 --out mol.png
+  fvr render ct_head.nrrd --tf examples/ct_bone.tf --view 0,1,0 --light 0,-1,1 --out c.png
+
+Depth cues weight each point by w(t), t = V.x its depth from the volume centre (voxels):
+  none        w = 1, the X-ray projection
+  exp         w = exp(-R t), Deng-Tang, by the complex-shifted slice (the accurate route)
+  exp-paper   w = exp(-R t), the paper's widened filter H' = B*H (--paper-width taps)
+  taylor:N    w = the order-N Taylor polynomial of exp(-R t); taylor:0 is none
+  linear      w = 1 - R t, or C_avg + C_cue t with --linear C_AVG,C_CUE (Totsuka-Levoy)
+--extinction alone means --cue exp. A .npy holds I(b) exactly, in the units of the volume;
+with --normalise it holds the paper's p / (1 - beta_final) instead.";
 
 const INFO_EXAMPLES: &str = "\
 Examples:
@@ -89,12 +107,25 @@ Examples:
 Frame k looks along the start direction turned by 360*k/N degrees about the axis (right-handed),
 tilted by the elevation so the camera sits above the equator; the axis is up on screen. The
 start direction is --view (made perpendicular to the axis) or else the coordinate axis least
-aligned with it. All frames share one tone map: --window, or the min and max over all frames.";
+aligned with it. All frames share one tone map: --window, or the min and max over all frames.
+Depth cues, shading and colour (--cue, --extinction, --light, --tf, --scene) work as in render;
+colour frames need --out-dir or --apng (a GIF is grey).";
+
+const DEMO_EXAMPLES: &str = "\
+Examples:
+  fvr demo
+  fvr demo out/demo --pdb 1hpv.pdb --n 64
+
+Writes, into DIR, the red sphere behind a blue plane seen along +z and -z with R N = 6 (the
+front object hides the other, so the colours flip) and with R = 0 (mirror images), and a
+molecule (CPK colours) with and without exponential depth cueing: each as the Fourier render
+beside the spatial ray caster's image of the same view, as a PNG (Fourier left) and two .npy,
+and an index.md listing every file with the measured relative L2 difference of the two.";
 
 /// Where the volume comes from (shared by every subcommand).
 #[derive(Args, Debug, Clone)]
 #[command(next_help_heading = "Input")]
-// Not `required`: clap would print the hidden --scene in every usage line. A missing input is
+// Not `required`: clap would print all three sources in every usage line. A missing input is
 // reported by `pipeline::check_input` instead.
 #[command(group(ArgGroup::new("source").args(["input", "phantom", "scene"])))]
 pub struct InputArgs {
@@ -106,8 +137,10 @@ pub struct InputArgs {
     /// is known in closed form (N defaults to 64)
     #[arg(long, value_name = "blobs[:N]", value_parser = parse_phantom)]
     pub phantom: Option<Phantom>,
-    /// (planned) a built-in scene: sphere-plane | molecule:FILE.pdb
-    #[arg(long, hide = true, value_name = "SCENE", value_parser = parse_scene)]
+    /// A built-in colour scene: sphere-plane[:N] (the paper's red sphere behind a blue plane
+    /// seen along +z, an N^3 volume, N defaults to 64) or molecule:FILE.pdb (Gaussian atoms in
+    /// CPK colours: C grey, O red, N blue, S yellow, P orange, others pink)
+    #[arg(long, value_name = "SCENE", value_parser = parse_scene)]
     pub scene: Option<Scene>,
     /// Headerless input: the size, x fastest
     #[arg(long, value_name = "NX,NY,NZ", value_parser = parse_dims, requires = "sample_type")]
@@ -174,7 +207,52 @@ pub struct RenderOpts {
     #[arg(long, value_name = "8|16", value_parser = parse_bits, help_heading = "Output")]
     pub bits: Option<u8>,
     #[command(flatten)]
+    pub look: LookOpts,
+    #[command(flatten)]
     pub planned: PlannedOpts,
+}
+
+/// Depth cue, shading and colour: resolved and checked by [`crate::look::resolve`] and
+/// [`crate::colour`].
+#[derive(Args, Debug, Clone, Default)]
+#[command(next_help_heading = "Depth cue, shading and colour")]
+pub struct LookOpts {
+    /// Depth cue: none, exp, exp-paper, taylor:N (N = 0..8) or linear (see below) [default:
+    /// exp with --extinction, else none]
+    #[arg(long, value_name = "CUE", value_parser = parse_cue)]
+    pub cue: Option<Cue>,
+    /// Homogeneous extinction R >= 0 per voxel (per pixel width) of the exp, exp-paper, taylor
+    /// and linear cues: w(t) = exp(-R t)
+    #[arg(long, value_name = "R", value_parser = parse_extinction, allow_hyphen_values = true)]
+    pub extinction: Option<f64>,
+    /// The linear cue's weight C_avg + C_cue t instead of 1 - R t
+    #[arg(long, value_name = "C_AVG,C_CUE", value_parser = parse_pair,
+          allow_hyphen_values = true)]
+    pub linear: Option<[f64; 2]>,
+    /// Taps per axis of the paper's widened filter H' = B*H (--cue exp-paper), 1 to 16
+    /// [default: 16]
+    #[arg(long, value_name = "W")]
+    pub paper_width: Option<usize>,
+    /// Divide each pixel by its opacity 1 - exp(-R L) and measure depth from where the ray
+    /// enters the box (the paper's p / (1 - beta_final)); needs R > 0
+    #[arg(long, alias = "normalize")]
+    pub normalise: bool,
+    /// Transfer function (value red green blue opacity per line): renders the RGB emission
+    /// colour x opacity, one spectrum per distinct channel; see the README for the format
+    #[arg(long, value_name = "FILE")]
+    pub tf: Option<PathBuf>,
+    /// Totsuka-Levoy directional shading: the emission becomes ambient q + diffuse L.grad q,
+    /// L the unit direction towards the light, in volume axes
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub light: Option<[f64; 3]>,
+    /// Shading: weight of the unshaded emission [default: 0.4]
+    #[arg(long, value_name = "A", requires = "light", value_parser = parse_finite,
+          allow_hyphen_values = true)]
+    pub ambient: Option<f64>,
+    /// Shading: weight of the gradient term [default: 0.6]
+    #[arg(long, value_name = "D", requires = "light", value_parser = parse_finite,
+          allow_hyphen_values = true)]
+    pub diffuse: Option<f64>,
 }
 
 /// Options reserved for features not implemented yet. They parse, so scripts and the other
@@ -182,19 +260,6 @@ pub struct RenderOpts {
 /// refused by [`PlannedOpts::refuse_unimplemented`].
 #[derive(Args, Debug, Clone)]
 pub struct PlannedOpts {
-    /// (planned) depth cue: none | linear | exp | taylor:N
-    #[arg(long, hide = true, value_name = "CUE", default_value = "none", value_parser = parse_cue)]
-    pub cue: Cue,
-    /// (planned) homogeneous extinction R per voxel, for the exponential cue
-    #[arg(long, hide = true, value_name = "R", allow_hyphen_values = true)]
-    pub extinction: Option<f64>,
-    /// (planned) transfer function file for colour classification
-    #[arg(long, hide = true, value_name = "FILE")]
-    pub tf: Option<PathBuf>,
-    /// (planned) light direction for shading
-    #[arg(long, hide = true, value_name = "X,Y,Z", value_parser = parse_vec3,
-          allow_hyphen_values = true)]
-    pub light: Option<[f64; 3]>,
     /// (planned) arithmetic of the renderer
     #[arg(long, hide = true, value_enum, default_value_t = Precision::F32)]
     pub precision: Precision,
@@ -216,7 +281,8 @@ pub struct RenderCmd {
     pub view: [f64; 3],
     #[command(flatten)]
     pub opts: RenderOpts,
-    /// Output: .npy = float32 (H, W), exactly I(b); .png = grey, tone-mapped
+    /// Output: .npy = float32 (H, W), exactly I(b), or (H, W, 3) for colour; .png = grey or
+    /// RGB, tone-mapped
     #[arg(short, long, value_name = "OUT", help_heading = "Output")]
     pub out: PathBuf,
 }
@@ -266,7 +332,7 @@ pub struct TurntableCmd {
     /// Write numbered frames DIR/frame_000.png, ... (DIR is created if missing)
     #[arg(long, value_name = "DIR", help_heading = "Output")]
     pub out_dir: Option<PathBuf>,
-    /// Write an animated GIF (8-bit grey)
+    /// Write an animated GIF (8-bit grey; not for colour)
     #[arg(
         long,
         value_name = "FILE",
@@ -274,9 +340,38 @@ pub struct TurntableCmd {
         help_heading = "Output"
     )]
     pub gif: Option<PathBuf>,
-    /// Write an animated PNG (8- or 16-bit grey)
+    /// Write an animated PNG (8- or 16-bit, grey or RGB)
     #[arg(long, value_name = "FILE", help_heading = "Output")]
     pub apng: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct DemoCmd {
+    /// Folder for the images and index.md (created if missing; files of the same names are
+    /// replaced)
+    #[arg(value_name = "DIR", default_value = "demo")]
+    pub dir: PathBuf,
+    /// The molecule: a PDB file [default: the built-in 1HPV, HIV-1 protease with an inhibitor]
+    #[arg(long, value_name = "FILE")]
+    pub pdb: Option<PathBuf>,
+    /// Voxel size in Å of the molecule's density grid
+    #[arg(long, value_name = "A", default_value_t = 1.0)]
+    pub pdb_resolution: f64,
+    /// Side N of the sphere-plane scene's N^3 volume (8 to 256)
+    #[arg(long, value_name = "N", default_value_t = 64)]
+    pub n: usize,
+    /// Magnification of the PNGs (pixel replication) [default: each image at least 256 pixels
+    /// wide]
+    #[arg(long, value_name = "K")]
+    pub zoom: Option<usize>,
+    /// Target relative L2 error of the Fourier renders
+    #[arg(
+        long,
+        value_name = "EPS",
+        default_value_t = 1e-3,
+        allow_hyphen_values = true
+    )]
+    pub tolerance: f64,
 }
 
 /// Arguments of a planned subcommand, taken as they come.
@@ -294,7 +389,9 @@ pub enum Phantom {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Scene {
-    SpherePlane,
+    /// The paper's red sphere behind a blue plane in an N^3 volume.
+    SpherePlane(usize),
+    /// Gaussian atoms of a PDB file in CPK colours.
     Molecule(PathBuf),
 }
 
@@ -334,6 +431,7 @@ pub enum Cue {
     None,
     Linear,
     Exp,
+    ExpPaper,
     Taylor(u32),
 }
 
@@ -354,21 +452,6 @@ impl PlannedOpts {
     /// Refuses every planned option set to something the plain renderer does not already do.
     pub fn refuse_unimplemented(&self) -> Result<(), String> {
         let not_yet = |what: String| Err(format!("{what} is not implemented yet"));
-        match self.cue {
-            Cue::None => {}
-            Cue::Linear => return not_yet("--cue linear (depth cueing)".into()),
-            Cue::Exp => return not_yet("--cue exp (depth cueing)".into()),
-            Cue::Taylor(n) => return not_yet(format!("--cue taylor:{n} (depth cueing)")),
-        }
-        if let Some(r) = self.extinction.filter(|&r| r != 0.0) {
-            return not_yet(format!("--extinction {r} (depth cueing)"));
-        }
-        if let Some(tf) = &self.tf {
-            return not_yet(format!("--tf {} (transfer functions)", tf.display()));
-        }
-        if let Some(l) = self.light {
-            return not_yet(format!("--light {} (shading)", fmt_vec(l)));
-        }
         if self.precision != Precision::F32 {
             return not_yet(format!(
                 "--precision {}",
@@ -414,6 +497,31 @@ pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
 
 fn parse_window(s: &str) -> Result<[f64; 2], String> {
     numbers::<2>(s, "two numbers LOW,HIGH")
+}
+
+fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    numbers::<2>(s, "two numbers C_AVG,C_CUE")
+}
+
+fn parse_finite(s: &str) -> Result<f64, String> {
+    let [v] = numbers::<1>(s, "a number")?;
+    Ok(v)
+}
+
+/// An extinction: a finite number >= 0 (per voxel).
+pub fn parse_extinction(s: &str) -> Result<f64, String> {
+    let what = "the extinction R must be a finite number >= 0 per voxel";
+    let r: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number; {what}"))?;
+    if !r.is_finite() {
+        return Err(format!("{s} is not finite; {what}"));
+    }
+    if r < 0.0 {
+        return Err(format!("{s} is negative; {what}"));
+    }
+    Ok(r)
 }
 
 fn count(p: &str, what: &str) -> Result<usize, String> {
@@ -473,13 +581,24 @@ fn parse_phantom(s: &str) -> Result<Phantom, String> {
     Ok(Phantom::Blobs(n))
 }
 
+/// Sides the sphere-plane scene may have.
+pub const SCENE_SIDES: std::ops::RangeInclusive<usize> = 8..=512;
+
 fn parse_scene(s: &str) -> Result<Scene, String> {
-    if s == "sphere-plane" {
-        return Ok(Scene::SpherePlane);
+    if let Some(rest) = s.strip_prefix("sphere-plane") {
+        let n = match rest.strip_prefix(':') {
+            None if rest.is_empty() => 64,
+            None => return Err("expected sphere-plane[:N] or molecule:FILE.pdb".into()),
+            Some(n) => count(n, "sphere-plane:N with N from 8 to 512")?,
+        };
+        if !SCENE_SIDES.contains(&n) {
+            return Err(format!("sphere-plane:{n}: N must be from 8 to 512"));
+        }
+        return Ok(Scene::SpherePlane(n));
     }
     match s.strip_prefix("molecule:") {
         Some(f) if !f.is_empty() => Ok(Scene::Molecule(PathBuf::from(f))),
-        _ => Err("expected sphere-plane or molecule:FILE.pdb".into()),
+        _ => Err("expected sphere-plane[:N] or molecule:FILE.pdb".into()),
     }
 }
 
@@ -524,9 +643,10 @@ fn parse_cue(s: &str) -> Result<Cue, String> {
         "none" => Ok(Cue::None),
         "linear" => Ok(Cue::Linear),
         "exp" => Ok(Cue::Exp),
+        "exp-paper" => Ok(Cue::ExpPaper),
         _ => match s.strip_prefix("taylor:").map(str::parse::<u32>) {
             Some(Ok(n)) => Ok(Cue::Taylor(n)),
-            _ => Err("expected none, linear, exp or taylor:N".into()),
+            _ => Err("expected none, exp, exp-paper, taylor:N or linear".into()),
         },
     }
 }
@@ -567,11 +687,24 @@ mod tests {
         );
         assert!(parse_background("1e300").is_err());
         assert_eq!(parse_cue("taylor:3").unwrap(), Cue::Taylor(3));
+        assert_eq!(parse_cue("exp-paper").unwrap(), Cue::ExpPaper);
         assert!(parse_cue("taylor:x").is_err());
         assert_eq!(
             parse_scene("molecule:a.pdb").unwrap(),
             Scene::Molecule("a.pdb".into())
         );
+        assert_eq!(parse_scene("sphere-plane").unwrap(), Scene::SpherePlane(64));
+        assert_eq!(
+            parse_scene("sphere-plane:40").unwrap(),
+            Scene::SpherePlane(40)
+        );
+        assert!(parse_scene("sphere-plane:4").is_err());
+        assert!(parse_scene("sphere-planes").is_err());
+        assert_eq!(parse_extinction("0.25").unwrap(), 0.25);
+        assert_eq!(parse_extinction("0").unwrap(), 0.0);
+        for bad in ["-1", "nan", "inf", "-inf", "x", ""] {
+            assert!(parse_extinction(bad).is_err(), "{bad}");
+        }
         assert_eq!(fmt_vec([0.0, -1.5, 2.0]), "0,-1.5,2");
     }
 }

@@ -4,18 +4,23 @@
 //! The binary (`main.rs`) only calls [`run`]. The command line "only parses, loads, calls,
 //! writes and reports" (DESIGN.md section 6), one module per step:
 //!
-//! - [`cli`]: the clap structures (`render`, `info`, `turntable`; shared render options);
-//! - [`pipeline`]: load ([`io`]), physical proportions ([`spacing`]), plan, prepare;
+//! - [`cli`]: the clap structures (`render`, `info`, `turntable`, `demo`; shared render
+//!   options);
+//! - [`look`]: depth cue, extinction, normalisation and light, resolved and checked;
+//! - [`colour`]: emission volumes (grey, transfer function, scenes) and their spectra;
+//! - [`pipeline`]: load ([`io`]), physical proportions ([`spacing`]), plan, prepare, render;
 //! - [`geometry`]: the up-hint rule, default sizes, turntable orbits;
 //! - [`output`]: output checks, tone map, APNG and GIF;
 //! - [`report`]: text on stderr or JSON on stdout; [`progress`]: bars on stderr;
 //! - [`failure`]: one-line errors and their exit status (2 usage or input, 1 internal).
 
 pub mod cli;
+pub mod colour;
 pub mod commands;
 pub mod failure;
 pub mod geometry;
 pub mod io;
+pub mod look;
 pub mod output;
 pub mod pipeline;
 pub mod progress;
@@ -76,7 +81,7 @@ fn subcommand(args: &[OsString]) -> Option<&'static str> {
         .iter()
         .skip(1)
         .find(|a| !a.to_string_lossy().starts_with('-'))?;
-    ["render", "info", "turntable"]
+    ["render", "info", "turntable", "demo"]
         .into_iter()
         .find(|&s| first.to_str() == Some(s))
 }
@@ -99,7 +104,8 @@ fn one_line(e: &clap::Error, sub: Option<&str>) -> String {
         e.kind(),
         ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand | ErrorKind::MissingSubcommand
     ) {
-        return "a subcommand is required: render, info or turntable; see 'fvr --help'".into();
+        return "a subcommand is required: render, info, turntable or demo; see 'fvr --help'"
+            .into();
     }
     let text = e.render().to_string();
     let mut parts = Vec::new();

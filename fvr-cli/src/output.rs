@@ -5,10 +5,11 @@
 //! no partial file; the checks here run before the input is even loaded, so a bad output path
 //! costs nothing.
 
-use crate::failure::Failure;
+use crate::failure::{buffer, Failure};
 use crate::io::write_atomic;
+use fvr_core::colour::{interleave, Channels};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -96,6 +97,54 @@ pub fn check_window(w: Option<[f64; 2]>) -> Result<(), Failure> {
     }
 }
 
+/// The image as written: grey (one sample per pixel) or RGB interleaved (three, `(H, W, 3)`),
+/// from one rendered image per spectrum (`n` pixels each). Returns the channels and samples.
+pub fn compose(
+    channels: Option<&Channels>,
+    images: &[Vec<f32>],
+    n: usize,
+) -> Result<(usize, Vec<f32>), Failure> {
+    match channels {
+        None => Ok((1, images[0][..n].to_vec())),
+        Some(ch) => {
+            let mut rgb = buffer(3 * n, 0.0f32, "RGB image")?;
+            let views: Vec<&[f32]> = images.iter().map(|i| &i[..n]).collect();
+            interleave(ch, &views, &mut rgb).map_err(|e| Failure::core("colour", e))?;
+            Ok((3, rgb))
+        }
+    }
+}
+
+/// Files a command has written, removed again (with the folder it created) unless
+/// [`Written::keep`] is called: a command that fails part way leaves nothing behind.
+#[derive(Default)]
+pub struct Written {
+    pub files: Vec<PathBuf>,
+    pub created_dir: Option<PathBuf>,
+    done: bool,
+}
+
+impl Written {
+    /// The run completed: keep everything.
+    pub fn keep(mut self) {
+        self.done = true;
+    }
+}
+
+impl Drop for Written {
+    fn drop(&mut self) {
+        if self.done {
+            return;
+        }
+        for f in &self.files {
+            let _ = std::fs::remove_file(f);
+        }
+        if let Some(d) = &self.created_dir {
+            let _ = std::fs::remove_dir(d);
+        }
+    }
+}
+
 /// Linear tone map of `data` onto [0, 1] (clamped later by the PNG writer): LOW..HIGH to
 /// black..white. A flat window (an image with one value) maps everything to black.
 pub fn tone_map(data: &[f32], window: [f64; 2]) -> Vec<f32> {
@@ -124,11 +173,13 @@ fn io_err(e: impl std::fmt::Display) -> std::io::Error {
     std::io::Error::other(e.to_string())
 }
 
-/// Writes tone-mapped grey frames as an animated PNG that loops forever.
+/// Writes tone-mapped frames, grey (`channels` 1) or interleaved RGB (3), as an animated PNG
+/// that loops forever.
 pub fn write_apng(
     path: &Path,
     width: usize,
     height: usize,
+    channels: usize,
     bits: u8,
     fps: f64,
     frames: &[Vec<f32>],
@@ -137,7 +188,11 @@ pub fn write_apng(
     let (num, den) = frame_delay(fps);
     write_atomic(path, |out| {
         let mut enc = png::Encoder::new(out, w, h);
-        enc.set_color(png::ColorType::Grayscale);
+        enc.set_color(if channels == 3 {
+            png::ColorType::Rgb
+        } else {
+            png::ColorType::Grayscale
+        });
         enc.set_depth(if bits == 16 {
             png::BitDepth::Sixteen
         } else {

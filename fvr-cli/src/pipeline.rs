@@ -1,17 +1,30 @@
-//! The steps every command shares: load the input, fix its proportions, plan, prepare.
+//! The steps every command shares: load the input, fix its proportions, colour it, plan,
+//! prepare, render a frame.
 //!
 //! Each step checks what it is given before doing anything costly, and returns a [`Failure`]
 //! with one line naming the problem. Nothing here writes a file.
 
-use crate::cli::{BackgroundArg, EndianArg, InputArgs, KernelArg, Phantom, RenderOpts, SpacingArg};
+use crate::cli::{
+    BackgroundArg, EndianArg, InputArgs, KernelArg, Phantom, RenderOpts, Scene, SpacingArg,
+};
+use crate::colour::{self, Emission};
 use crate::failure::{buffer, Failure};
 use crate::io::{self, Endian, LoadOptions, RawSpec};
+use crate::look::Look;
 use crate::progress::Progress;
 use crate::spacing::{to_isotropic, Resampling};
+use fvr_core::colour::TransferFunction;
 use fvr_core::phantom::{demo_blobs, sample, Blob, DEMO_BLOBS};
-use fvr_core::{Background, Error, KernelChoice, KernelFamily, Plan, PlanRequest};
+use fvr_core::{
+    Background, Error, Frame, FrameReport, KernelChoice, KernelFamily, Plan, PlanRequest, Spectrum,
+};
 use num_complex::Complex32;
+use std::path::Path;
 use std::time::Instant;
+
+/// The built-in molecule of `fvr demo`: PDB entry 1HPV (HIV-1 protease with the inhibitor
+/// VX-478), gzip-compressed.
+pub const BUILTIN_PDB: &[u8] = include_bytes!("../data/1hpv.pdb.gz");
 
 /// A loaded volume, as it will be rendered.
 pub struct Source {
@@ -31,8 +44,10 @@ pub struct Source {
     pub range: (f32, f32),
     /// Dims rendered (after resampling).
     pub dims: [usize; 3],
-    /// Samples rendered, x fastest.
+    /// Samples rendered, x fastest (empty for a scene: see `scene`).
     pub data: Vec<f32>,
+    /// A scene's emission volumes (already coloured).
+    pub scene: Option<Emission>,
     /// What resampling did, if anything.
     pub resampling: Option<Resampling>,
     /// Width of one rendered voxel (and pixel) in the file's units.
@@ -48,13 +63,16 @@ pub struct Source {
 pub fn check_input(input: &InputArgs) -> Result<(), Failure> {
     if input.input.is_none() && input.phantom.is_none() && input.scene.is_none() {
         return Err(Failure::usage(
-            "no input: give INPUT (a volume file) or --phantom blobs[:N]; see --help",
+            "no input: give INPUT (a volume file), --phantom blobs[:N] or --scene \
+             sphere-plane[:N]|molecule:FILE.pdb; see --help",
         ));
     }
-    if input.scene.is_some() {
-        return Err(Failure::usage(
-            "--scene (built-in test scenes) is not implemented yet",
-        ));
+    if let (Some(_), SpacingArg::Given(s)) = (&input.scene, input.spacing) {
+        return Err(Failure::usage(format!(
+            "--spacing {},{},{}: a scene is built on cubic voxels; --spacing applies to \
+             volume files",
+            s[0], s[1], s[2]
+        )));
     }
     let r = input.pdb_resolution;
     if !(r.is_finite() && r > 0.0) {
@@ -71,6 +89,7 @@ pub fn load(input: &InputArgs, progress: Progress) -> Result<Source, Failure> {
     let t = Instant::now();
     let stage = progress.spinner("loading");
     let mut src = match (&input.input, input.phantom) {
+        _ if input.scene.is_some() => scene(input)?,
         (_, Some(Phantom::Blobs(n))) => phantom(n)?,
         (Some(path), None) => {
             let opts = LoadOptions {
@@ -99,6 +118,7 @@ pub fn load(input: &InputArgs, progress: Progress) -> Result<Source, Failure> {
                 range,
                 dims: v.dims,
                 data: v.data,
+                scene: None,
                 resampling: None,
                 pixel: 1.0,
                 blobs: None,
@@ -155,6 +175,7 @@ fn phantom(n: usize) -> Result<Source, Failure> {
         range,
         dims,
         data,
+        scene: None,
         resampling: None,
         pixel: 1.0,
         blobs: Some(blobs),
@@ -163,8 +184,99 @@ fn phantom(n: usize) -> Result<Source, Failure> {
     })
 }
 
-/// The planner request of the render options, checked before any file is read.
-pub fn plan_request(opts: &RenderOpts) -> Result<PlanRequest, Failure> {
+/// A built-in scene (`--scene`): its emission volumes, already coloured.
+fn scene(input: &InputArgs) -> Result<Source, Failure> {
+    let (name, format, dims, spacing, spacing_from, emission) = match &input.scene {
+        Some(Scene::SpherePlane(n)) => (
+            format!("scene sphere-plane:{n}"),
+            "scene".to_string(),
+            [*n; 3],
+            1.0,
+            "built in",
+            colour::sphere_plane(*n)?,
+        ),
+        Some(Scene::Molecule(path)) => {
+            let (dims, voxel, e) = molecule(path, None, input.pdb_resolution)?;
+            (
+                path.display().to_string(),
+                "PDB, CPK colours".to_string(),
+                dims,
+                voxel,
+                "file",
+                e,
+            )
+        }
+        None => return Err(Failure::usage("no scene")),
+    };
+    Ok(Source {
+        name,
+        format,
+        dtype: "float32",
+        stored_dims: dims,
+        spacing: [spacing; 3],
+        spacing_from,
+        range: emission.range(),
+        dims,
+        data: Vec::new(),
+        scene: Some(emission),
+        resampling: None,
+        pixel: 1.0,
+        blobs: None,
+        load_s: 0.0,
+        resample_s: 0.0,
+    })
+}
+
+/// A PDB file (or `bytes` standing for it) as CPK-coloured emission: dims, voxel size in Å,
+/// emission.
+pub fn molecule(
+    path: &Path,
+    bytes: Option<&[u8]>,
+    resolution: f64,
+) -> Result<([usize; 3], f64, Emission), Failure> {
+    let opts = LoadOptions {
+        pdb_resolution: resolution,
+        ..LoadOptions::default()
+    };
+    let d = io::load_pdb_weighted(path, bytes, &opts, colour::cpk_weight)?;
+    let from = format!(
+        "CPK colours of {} atoms (C grey, O red, N blue, S yellow, P orange, others pink)",
+        d.atoms
+    );
+    let e = colour::dedup_rgb(d.channels, from)?;
+    Ok((d.dims, d.voxel, e))
+}
+
+/// Checks that `--tf` goes with an input it can classify.
+pub fn check_colour(input: &InputArgs, tf: Option<&Path>) -> Result<(), Failure> {
+    if let (Some(tf), Some(_)) = (tf, &input.scene) {
+        return Err(Failure::usage(format!(
+            "--tf {}: a scene has its own colours; --tf classifies a volume file or the phantom",
+            tf.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The emission volumes of the source: its scene, its samples classified by `tf`, or its
+/// samples as they are (grey). The samples are moved out of `src`.
+pub fn emission(
+    src: &mut Source,
+    tf: Option<(&TransferFunction, &Path)>,
+) -> Result<Emission, Failure> {
+    if let Some(e) = src.scene.take() {
+        return Ok(e);
+    }
+    let data = std::mem::take(&mut src.data);
+    match tf {
+        None => Ok(Emission::grey(data)),
+        Some((tf, path)) => colour::classify(tf, &data, &path.display().to_string()),
+    }
+}
+
+/// The planner request of the render options, checked before any file is read: planned for
+/// the strongest exponential cue of `look` (its width depends on it).
+pub fn plan_request(opts: &RenderOpts, look: &Look) -> Result<PlanRequest, Failure> {
     let eps = opts.tolerance;
     if !(eps.is_finite() && eps > 0.0 && eps < 1.0) {
         return Err(Failure::usage(format!(
@@ -199,6 +311,7 @@ pub fn plan_request(opts: &RenderOpts) -> Result<PlanRequest, Failure> {
         sigma,
         kernel,
         best_effort: opts.best_effort,
+        max_extinction: look.plan_extinction(),
         ..PlanRequest::default()
     })
 }
@@ -206,6 +319,24 @@ pub fn plan_request(opts: &RenderOpts) -> Result<PlanRequest, Failure> {
 /// Plans for `dims`, with errors in terms of the command line.
 pub fn plan(dims: [usize; 3], req: &PlanRequest) -> Result<Plan, Failure> {
     Plan::new(dims, req).map_err(|e| match e {
+        Error::ToleranceUnreachable { requested, best } if req.max_extinction > 0.0 => {
+            let r = req.max_extinction;
+            let n = dims.iter().copied().max().unwrap_or(1) as f64;
+            // The core reports a per-axis figure when no width serves an axis's share of
+            // the tolerance; it can then be below the tolerance itself, so only a larger one is
+            // quoted.
+            let best = if best > requested {
+                format!(" (the best estimate is {best:.1e})")
+            } else {
+                " (no kernel width up to 16 taps meets it)".into()
+            };
+            Failure::usage(format!(
+                "--extinction {r}: R N = {:.3} is too strong an exponential cue for \
+                 --tolerance {requested:e} with this kernel and sigma{best}; lower R, raise \
+                 the tolerance, or pass --best-effort",
+                r * n
+            ))
+        }
         Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
             "--tolerance {requested:e} cannot be reached in f32 with this kernel and sigma \
              (the best estimate is {best:.1e}); pass --best-effort to accept that"
@@ -245,6 +376,96 @@ pub fn prepare(
         .background();
     stage.finish();
     Ok((spectrum, c))
+}
+
+/// Prepares one spectrum per emission volume (one scratch serves them all; each volume is
+/// freed once its spectrum exists). Returns the spectra and the backgrounds split off.
+pub fn prepare_all(
+    plan: &Plan,
+    volumes: Vec<Vec<f32>>,
+    bg: Background,
+    progress: Progress,
+) -> Result<Vec<(Vec<Complex32>, f32)>, Failure> {
+    let zero = Complex32::new(0.0, 0.0);
+    let mut scratch = buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
+    let k = volumes.len();
+    let mut out = Vec::with_capacity(k);
+    for (i, data) in volumes.into_iter().enumerate() {
+        let mut spectrum = buffer(plan.spectrum_len(), zero, "spectrum")?;
+        let what = if k == 1 {
+            "preparing the spectrum (3D FFT)".to_string()
+        } else {
+            format!("preparing spectrum {} of {k} (3D FFT)", i + 1)
+        };
+        let stage = progress.spinner(&what);
+        let c = fvr_core::prepare(plan, &data, bg, &mut spectrum, &mut scratch)
+            .map_err(|e| Failure::core("prepare", e))?
+            .background();
+        stage.finish();
+        drop(data);
+        out.push((spectrum, c));
+    }
+    Ok(out)
+}
+
+/// Views of prepared spectra for the renderer.
+pub fn spectra<'a>(
+    plan: &'a Plan,
+    prepared: &'a [(Vec<Complex32>, f32)],
+) -> Result<Vec<Spectrum<'a>>, Failure> {
+    prepared
+        .iter()
+        .map(|(s, c)| Spectrum::from_parts(plan, s, *c).map_err(|e| Failure::core("spectrum", e)))
+        .collect()
+}
+
+/// Renders one frame of every spectrum into `images` (one per spectrum, each at least
+/// width x height), then applies `--normalise`.
+pub fn render_frame(
+    spectra: &[Spectrum],
+    frame: &Frame,
+    look: &Look,
+    images: &mut [Vec<f32>],
+    workspace: &mut [Complex32],
+) -> Result<FrameReport, Failure> {
+    let mut views: Vec<&mut [f32]> = images.iter_mut().map(|i| i.as_mut_slice()).collect();
+    let report = fvr_core::render_channels(
+        &spectra.iter().collect::<Vec<_>>(),
+        frame,
+        &mut views,
+        workspace,
+    )
+    .map_err(|e| match e {
+        Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
+            "--extinction {}: this view's estimated error {best:.1e} misses --tolerance \
+             {requested:e}; lower R, raise the tolerance, or pass --best-effort",
+            frame.cue.extinction()
+        )),
+        Error::ImageOverflow { row, col } => Failure::usage(format!(
+            "--extinction {}: pixel (row {row}, column {col}) overflows f32 (exp(-R t) in \
+             front of the centre); lower R",
+            frame.cue.extinction()
+        )),
+        e => Failure::core("render", e),
+    })?;
+    if let Some(r) = look.normalise {
+        let dims = spectra[0].plan().dims();
+        for image in images.iter_mut() {
+            fvr_core::cue::paper_normalise(&report.camera, dims, r, image)
+                .map_err(|e| Failure::core("--normalise", e))?;
+        }
+    }
+    if images.iter().any(|i| {
+        i[..frame.size.width * frame.size.height]
+            .iter()
+            .any(|v| !v.is_finite())
+    }) {
+        return Err(Failure::usage(format!(
+            "--extinction {}: the image does not fit in f32; lower R",
+            frame.cue.extinction()
+        )));
+    }
+    Ok(report)
 }
 
 /// The median of the border voxels (every index at 0 or n-1), the mean of the two middle ones

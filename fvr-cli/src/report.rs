@@ -3,8 +3,11 @@
 //! The structures here are the JSON schema; [`Report::text`] renders the same facts for people.
 //! Sizes are exact bytes in JSON and binary units in text; times are seconds.
 
+use crate::colour::Emission;
+use crate::failure::Failure;
+use crate::look::Look;
 use crate::pipeline::Source;
-use fvr_core::{Memory, Plan};
+use fvr_core::{DepthCue, FrameReport, Memory, Plan};
 use serde::Serialize;
 use std::io::Write;
 
@@ -58,7 +61,9 @@ pub struct PlanReport {
     pub kernel_error: f64,
     pub roundoff_error: f64,
     pub tolerance: f64,
-    /// The background split off (None before prepare).
+    /// The strongest exponential cue (R per voxel) the kernel was chosen for.
+    pub max_extinction: f64,
+    /// The background split off (None before prepare; the first spectrum's for colour).
     pub background: Option<f32>,
     pub background_from: &'static str,
 }
@@ -77,6 +82,7 @@ impl PlanReport {
             kernel_error: e.kernel,
             roundoff_error: e.roundoff,
             tolerance: plan.tolerance(),
+            max_extinction: plan.max_extinction(),
             background,
             background_from: if given {
                 "--background"
@@ -89,21 +95,166 @@ impl PlanReport {
 
 #[derive(Serialize, Debug, Clone, Copy)]
 pub struct MemoryReport {
+    /// Spectra held (one per distinct colour channel).
+    pub spectra: usize,
+    /// All spectra together.
     pub spectrum_bytes: usize,
     pub prepare_scratch_bytes: usize,
     pub workspace_bytes: usize,
+    /// One image per spectrum.
     pub image_bytes: usize,
     pub total_bytes: usize,
 }
 
 impl From<Memory> for MemoryReport {
     fn from(m: Memory) -> Self {
+        MemoryReport::of(m, 1)
+    }
+}
+
+impl MemoryReport {
+    /// The memory of `spectra` spectra and their images, one workspace and scratch shared.
+    pub fn of(m: Memory, spectra: usize) -> Self {
+        let k = spectra.max(1);
+        let spectrum_bytes = m.spectrum_bytes() * k;
+        let image_bytes = m.image_bytes() * k;
         MemoryReport {
-            spectrum_bytes: m.spectrum_bytes(),
+            spectra: k,
+            spectrum_bytes,
             prepare_scratch_bytes: m.prepare_scratch_bytes(),
             workspace_bytes: m.workspace_bytes(),
-            image_bytes: m.image_bytes(),
-            total_bytes: m.total_bytes(),
+            image_bytes,
+            total_bytes: spectrum_bytes
+                + m.prepare_scratch_bytes()
+                + m.workspace_bytes()
+                + image_bytes,
+        }
+    }
+}
+
+/// The depth cue and shading of an image.
+#[derive(Serialize, Debug, Clone)]
+pub struct CueReport {
+    /// `none`, `exp`, `exp-paper`, `taylor` or `linear`.
+    pub cue: &'static str,
+    /// The weight w(t) in words.
+    pub weight: String,
+    /// R per voxel (the linear cue's when given as 1 - R t).
+    pub extinction: Option<f64>,
+    /// R times the depth of the volume's box along the view, R sum_d |V_d| n_d: the
+    /// attenuation across the volume is exp(-this). For a turntable, the largest over frames.
+    pub optical_depth: Option<f64>,
+    /// The linear cue's C_avg, C_cue.
+    pub linear: Option<[f64; 2]>,
+    pub taylor_order: Option<usize>,
+    /// Taps per axis of the paper's widened filter.
+    pub paper_width: Option<usize>,
+    /// `--normalise`: divided by 1 - beta_final.
+    pub normalised: bool,
+    pub light: Option<LightReport>,
+    /// Taps per axis (x, y, z) of the view's interpolation weights (for a turntable, the
+    /// largest over frames).
+    pub widths: [usize; 3],
+    /// fvr-core's estimated relative L2 error of the view (for a turntable, the largest).
+    pub estimate: f64,
+    /// What the estimate covers, when it is not simply this view's.
+    pub estimate_note: Option<&'static str>,
+}
+
+#[derive(Serialize, Debug, Clone, Copy)]
+pub struct LightReport {
+    pub direction: [f64; 3],
+    pub ambient: f64,
+    pub diffuse: f64,
+}
+
+impl CueReport {
+    /// The report of one view rendered with `look`.
+    pub fn new(look: &Look, plan: &Plan, frame: &FrameReport) -> Result<Self, Failure> {
+        let dir = frame.camera.dir;
+        let dims = plan.dims();
+        let base = plan.kernel().width;
+        let widths = match look.cue {
+            DepthCue::Exponential { extinction } => plan
+                .exponential_widths(extinction, dir)
+                .map_err(|e| Failure::core("--extinction", e))?,
+            DepthCue::ExponentialConvolved { width, .. } => [width; 3],
+            _ => [base; 3],
+        };
+        let depth: f64 = (0..3).map(|d| dir[d].abs() * dims[d] as f64).sum();
+        let (linear, taylor_order, paper_width) = match look.cue {
+            DepthCue::Linear { average, slope } => (Some([average, slope]), None, None),
+            DepthCue::Taylor { order, .. } => (None, Some(order), None),
+            DepthCue::ExponentialConvolved { width, .. } => (None, None, Some(width)),
+            _ => (None, None, None),
+        };
+        let estimate_note = match look.cue {
+            DepthCue::ExponentialConvolved { .. } => Some(
+                "of a plain view: the paper's truncated B*H has no estimate of its own \
+                 (compare with --cue exp)",
+            ),
+            DepthCue::Taylor { .. } | DepthCue::Linear { .. } => Some(
+                "of the interpolation for this polynomial weight (a Taylor cue also differs \
+                 from exp(-R t) by the terms it leaves out)",
+            ),
+            _ => None,
+        };
+        Ok(CueReport {
+            cue: look.name(),
+            weight: look.weight_text(),
+            extinction: look.extinction(),
+            optical_depth: look.extinction().map(|r| r * depth),
+            linear,
+            taylor_order,
+            paper_width,
+            normalised: look.normalise.is_some(),
+            light: look.light.map(|l| LightReport {
+                direction: l.direction,
+                ambient: l.ambient,
+                diffuse: l.diffuse,
+            }),
+            widths,
+            estimate: frame.estimate,
+            estimate_note,
+        })
+    }
+
+    /// The worse of two views' reports (for a turntable).
+    pub fn worst(mut self, other: &CueReport) -> Self {
+        for d in 0..3 {
+            self.widths[d] = self.widths[d].max(other.widths[d]);
+        }
+        self.estimate = self.estimate.max(other.estimate);
+        self.optical_depth = match (self.optical_depth, other.optical_depth) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        };
+        self
+    }
+}
+
+/// Where the colours come from and what they cost.
+#[derive(Serialize, Debug, Clone)]
+pub struct ColourReport {
+    /// `grey` or `rgb`.
+    pub mode: &'static str,
+    pub from: String,
+    /// Spectra prepared: one per distinct emission volume.
+    pub spectra_prepared: usize,
+    /// For R, G, B: the spectrum it is rendered from (null: black). Null for grey.
+    pub channel_spectrum: Option<[Option<usize>; 3]>,
+    /// The background split off each spectrum.
+    pub backgrounds: Vec<f32>,
+}
+
+impl ColourReport {
+    pub fn new(e: &Emission, backgrounds: Vec<f32>) -> Self {
+        ColourReport {
+            mode: if e.channels.is_some() { "rgb" } else { "grey" },
+            from: e.from.clone(),
+            spectra_prepared: backgrounds.len(),
+            channel_spectrum: e.channels.map(|c| c.index),
+            backgrounds,
         }
     }
 }
@@ -125,6 +276,8 @@ pub struct OutputReport {
     pub format: &'static str,
     pub width: usize,
     pub height: usize,
+    /// 1 (grey) or 3 (RGB, interleaved: a .npy is (H, W, 3)).
+    pub channels: usize,
     /// PNG bit depth (None for .npy).
     pub bits: Option<u8>,
     /// The tone map LOW..HIGH of a PNG.
@@ -151,6 +304,8 @@ pub struct RenderReport {
     pub command: &'static str,
     pub input: InputReport,
     pub view: ViewReport,
+    pub cue: CueReport,
+    pub colour: ColourReport,
     pub plan: PlanReport,
     pub memory: MemoryReport,
     pub output: OutputReport,
@@ -191,6 +346,8 @@ pub struct TurntableReport {
     pub up_hint: [f64; 3],
     pub image_size: [usize; 2],
     pub largest_slice_grid: [usize; 2],
+    pub cue: CueReport,
+    pub colour: ColourReport,
     pub plan: PlanReport,
     pub memory: MemoryReport,
     pub window: [f64; 2],
@@ -321,12 +478,77 @@ fn plan_lines(out: &mut String, p: &PlanReport) {
     );
 }
 
+fn cue_lines(out: &mut String, c: &CueReport) {
+    let mut text = format!("{}: {}", c.cue, c.weight);
+    if let Some(d) = c.optical_depth {
+        text.push_str(&format!(" (optical depth {} across the volume)", num(d)));
+    }
+    if c.normalised {
+        text.push_str(", normalised by 1 - beta_final");
+    }
+    line(out, "cue", text);
+    let w = c.widths;
+    let mut text = format!(
+        "widths {}x{}x{} taps, estimated error of the view {:.1e}",
+        w[0], w[1], w[2], c.estimate
+    );
+    if let Some(n) = c.estimate_note {
+        text.push_str(&format!(" ({n})"));
+    }
+    line(out, "", text);
+    if let Some(l) = &c.light {
+        line(
+            out,
+            "light",
+            format!(
+                "towards {}, ambient {}, diffuse {}",
+                vec3(l.direction),
+                num(l.ambient),
+                num(l.diffuse)
+            ),
+        );
+    }
+}
+
+fn colour_line(out: &mut String, c: &ColourReport) {
+    let rgb = match c.channel_spectrum {
+        None => String::new(),
+        Some(idx) => {
+            let parts: Vec<String> = ["R", "G", "B"]
+                .iter()
+                .zip(idx)
+                .map(|(n, i)| match i {
+                    Some(i) => format!("{n} from {i}"),
+                    None => format!("{n} black"),
+                })
+                .collect();
+            format!(" ({})", parts.join(", "))
+        }
+    };
+    line(
+        out,
+        "colour",
+        format!(
+            "{} from {}: {} spectr{} prepared{rgb}",
+            if c.mode == "rgb" { "RGB" } else { "grey" },
+            c.from,
+            c.spectra_prepared,
+            if c.spectra_prepared == 1 { "um" } else { "a" }
+        ),
+    );
+}
+
 fn memory_line(out: &mut String, m: &MemoryReport) {
+    let spectra = if m.spectra == 1 {
+        "spectrum".to_string()
+    } else {
+        format!("{} spectra", m.spectra)
+    };
     line(
         out,
         "memory",
         format!(
-            "spectrum {}, prepare scratch {}, workspace {}, image {} (total {})",
+            "{spectra} {}, prepare scratch {}, workspace {}, image {} (total {})",
             bytes(m.spectrum_bytes),
             bytes(m.prepare_scratch_bytes),
             bytes(m.workspace_bytes),
@@ -406,6 +628,8 @@ impl Report for RenderReport {
                 vec3(v.up)
             ),
         );
+        cue_lines(&mut out, &self.cue);
+        colour_line(&mut out, &self.colour);
         plan_lines(&mut out, &self.plan);
         let o = &self.output;
         line(
@@ -425,14 +649,21 @@ impl Report for RenderReport {
         memory_line(&mut out, &self.memory);
         times_line(&mut out, &self.times, "slice+image");
         notes_lines(&mut out, &self.notes);
-        let what = match (o.bits, o.window) {
-            (Some(b), Some(w)) => format!(
+        let what = match (o.bits, o.window, o.channels) {
+            (Some(b), Some(w), 1) => format!(
                 "{b}-bit grey PNG, tone map {} .. {} ({})",
                 num(w[0]),
                 num(w[1]),
                 o.window_from.unwrap_or("")
             ),
-            _ => "float32 NPY (H, W), the exact image".into(),
+            (Some(b), Some(w), _) => format!(
+                "{b}-bit RGB PNG, one tone map {} .. {} for all channels ({})",
+                num(w[0]),
+                num(w[1]),
+                o.window_from.unwrap_or("")
+            ),
+            (_, _, 1) => "float32 NPY (H, W), the exact image".into(),
+            _ => "float32 NPY (H, W, 3), the exact image of each channel".into(),
         };
         line(&mut out, "wrote", format!("{}: {what}", o.path));
         out
@@ -495,6 +726,8 @@ impl Report for TurntableReport {
                 self.largest_slice_grid[1]
             ),
         );
+        cue_lines(&mut out, &self.cue);
+        colour_line(&mut out, &self.colour);
         memory_line(&mut out, &self.memory);
         times_line(&mut out, &self.times, "slice+image (all frames)");
         notes_lines(&mut out, &self.notes);
@@ -502,8 +735,13 @@ impl Report for TurntableReport {
             &mut out,
             "wrote",
             format!(
-                "{}-bit grey, one tone map {} .. {} ({}): {}",
+                "{}-bit {}, one tone map {} .. {} ({}): {}",
                 self.bits,
+                if self.colour.mode == "rgb" {
+                    "RGB"
+                } else {
+                    "grey"
+                },
                 num(self.window[0]),
                 num(self.window[1]),
                 self.window_from,

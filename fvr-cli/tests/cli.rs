@@ -464,17 +464,19 @@ fn help_and_planned_options() {
         assert!(r.ok().contains(key), "{key}");
     }
     assert!(fvr(["--version"]).ok().starts_with("fvr "));
-    // Reserved options parse, and are refused with one line until implemented.
-    for extra in [
-        "--cue=exp",
-        "--cue=taylor:3",
-        "--extinction=0.1",
-        "--tf=x.tf",
-        "--light=1,1,1",
-        "--precision=q15",
-        "--backend=simd",
-        "--threads=2",
+    // The depth-cue and colour options are documented.
+    for key in [
+        "--cue",
+        "--extinction",
+        "--tf",
+        "--light",
+        "--scene",
+        "--normalise",
     ] {
+        assert!(r.stdout.contains(key), "{key}");
+    }
+    // Reserved options parse, and are refused with one line until implemented.
+    for extra in ["--precision=q15", "--backend=simd", "--threads=2"] {
         let r = fvr([
             "render",
             "--phantom=blobs",
@@ -490,11 +492,10 @@ fn help_and_planned_options() {
         );
         assert!(!Path::new("x.png").exists());
     }
-    for sub in ["demo", "bench"] {
-        let r = fvr([sub]);
-        assert_eq!(r.code, 2);
-        assert!(r.stderr.contains("not implemented yet"));
-    }
+    let r = fvr(["bench"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("not implemented yet"));
+    assert!(fvr(["demo", "--help"]).ok().contains("ray caster"));
 }
 
 /// One bad invocation: exit 2, one line on stderr, no output file, no temporary left.

@@ -354,7 +354,7 @@ fn png_with_a_window_in_physical_proportions() {
             "image",
             "memory",
         ];
-        let more = ["time", "note", "wrote"];
+        let more = ["time", "note", "wrote", "cue", "widths", "colour"];
         assert!(
             known.contains(&key) || more.contains(&key),
             "unexpected line {l:?}"

@@ -10,8 +10,15 @@ use fvr_core::{ImageSize, PlanRequest};
 
 pub fn run(cmd: &InfoCmd, g: Global) -> Result<(), Failure> {
     let src = pipeline::load(&cmd.input, g.progress())?;
-    // Of the volume as rendered (after any resampling): what `--background auto` splits off.
-    let median = pipeline::border_median(&src.data, src.dims);
+    // Of the volume as rendered (after any resampling): what `--background auto` splits off
+    // (for a scene, of its first emission volume).
+    let (median, spectra) = match &src.scene {
+        Some(e) => (
+            pipeline::border_median(&e.volumes[0], src.dims),
+            e.volumes.len(),
+        ),
+        None => (pipeline::border_median(&src.data, src.dims), 1),
+    };
     let req = PlanRequest::default();
     let (render, render_error) = match pipeline::plan(src.dims, &req) {
         Ok(plan) => {
@@ -24,7 +31,7 @@ pub fn run(cmd: &InfoCmd, g: Global) -> Result<(), Failure> {
                 tolerance: req.tolerance,
                 image_size: [side, side],
                 plan: PlanReport::new(&plan, None, false),
-                memory: MemoryReport::from(plan.memory(size)),
+                memory: MemoryReport::of(plan.memory(size), spectra),
             };
             (Some(m), None)
         }

@@ -1,5 +1,6 @@
 //! One module per subcommand; each only parses, loads, calls fvr-core, writes and reports.
 
+mod demo;
 mod info;
 mod render;
 mod turntable;
@@ -31,7 +32,7 @@ pub fn dispatch(cli: &Cli) -> Result<(), Failure> {
         Command::Render(c) => render::run(c, g),
         Command::Info(c) => info::run(c, g),
         Command::Turntable(c) => turntable::run(c, g),
-        Command::Demo(_) => Err(Failure::usage("fvr demo is not implemented yet")),
+        Command::Demo(c) => demo::run(c, g),
         Command::Bench(_) => Err(Failure::usage("fvr bench is not implemented yet")),
     }
 }

@@ -1,23 +1,29 @@
-//! `fvr render`: one view to .npy or .png.
+//! `fvr render`: one view to .npy or .png, grey or colour, plain or depth-cued.
 
 use super::{check_size, Global};
-use crate::cli::RenderCmd;
+use crate::cli::{BackgroundArg, RenderCmd};
+use crate::colour;
 use crate::failure::{buffer, Failure};
 use crate::geometry;
 use crate::io::{write_npy_f32, write_png};
+use crate::look;
 use crate::output::{self, Kind};
 use crate::pipeline;
 use crate::report::{
-    InputReport, MemoryReport, OutputReport, PlanReport, RenderReport, Report, Times, ViewReport,
+    ColourReport, CueReport, InputReport, MemoryReport, OutputReport, PlanReport, RenderReport,
+    Report, Times, ViewReport,
 };
-use fvr_core::{ImageSize, Spectrum};
+use fvr_core::{Frame, ImageSize};
 use num_complex::Complex32;
 use std::time::Instant;
 
 pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
-    // Everything that needs no file is checked first: a mistake costs no load.
+    // Everything that needs no volume is checked first: a mistake costs no load.
     pipeline::check_input(&cmd.input)?;
-    let req = pipeline::plan_request(&cmd.opts)?;
+    let look = look::resolve(&cmd.opts.look)?;
+    let tf_path = cmd.opts.look.tf.as_deref();
+    pipeline::check_colour(&cmd.input, tf_path)?;
+    let req = pipeline::plan_request(&cmd.opts, &look)?;
     let resolved = geometry::resolve(cmd.view, cmd.opts.up)?;
     let view = resolved.view;
     let size = check_size(cmd.opts.size)?;
@@ -37,6 +43,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
         }
     }
     let bits = cmd.opts.bits.unwrap_or(8);
+    let tf = tf_path.map(colour::load_tf).transpose()?;
 
     let mut src = pipeline::load(&cmd.input, g.progress())?;
     let mut times = Times {
@@ -55,6 +62,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
         width: side[0],
         height: side[1],
     };
+    let mut emission = pipeline::emission(&mut src, tf.as_ref().zip(tf_path))?;
 
     let t = Instant::now();
     let plan = pipeline::plan(src.dims, &req)?;
@@ -65,35 +73,65 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
 
     let t = Instant::now();
     let bg = pipeline::background(cmd.opts.background);
-    let (spectrum, c) = pipeline::prepare(&plan, &src.data, bg, g.progress())?;
+    let channels = emission.channels;
+    // The volumes move into prepare, which frees each once its spectrum exists.
+    let volumes = std::mem::take(&mut emission.volumes);
+    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress())?;
     times.prepare = Some(t.elapsed().as_secs_f64());
-    // The samples are no longer needed; give their memory back before rendering.
-    src.data = Vec::new();
-    let spectrum =
-        Spectrum::from_parts(&plan, &spectrum, c).map_err(|e| Failure::core("spectrum", e))?;
+    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1).collect();
+    let spectra = pipeline::spectra(&plan, &prepared)?;
 
     let t = Instant::now();
-    let mut image = buffer(memory.image, 0.0f32, "image")?;
+    let n_px = size.width * size.height;
+    let mut images = Vec::with_capacity(spectra.len());
+    for _ in 0..spectra.len() {
+        images.push(buffer(memory.image, 0.0f32, "image")?);
+    }
     let mut workspace = buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?;
-    let camera = fvr_core::render_plain(&spectrum, &view, size, &mut image, &mut workspace)
-        .map_err(|e| Failure::core("render", e))?;
+    let frame = Frame {
+        view,
+        size,
+        cue: look.cue,
+        light: look.light,
+    };
+    let stage = g.progress().spinner("rendering");
+    let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut workspace)?;
+    stage.finish();
     times.slice_image = Some(t.elapsed().as_secs_f64());
     drop(workspace);
+    let cue = CueReport::new(&look, &plan, &fr)?;
+    let camera = fr.camera;
+    let mut notes: Vec<String> = resolved.note.into_iter().collect();
+    if fr.estimate > plan.tolerance() {
+        notes.push(format!(
+            "the estimated error of this view, {:.1e}, misses the tolerance {:.0e} \
+             (--best-effort)",
+            fr.estimate,
+            plan.tolerance()
+        ));
+    }
 
     let t = Instant::now();
+    let (nch, image) = output::compose(channels.as_ref(), &images, n_px)?;
+    drop(images);
     let (lo, hi) = output::min_max(&image);
     let (w, h) = (size.width, size.height);
     let (window, window_from) = match kind {
         Kind::Npy => (None, None),
         Kind::Png => match cmd.opts.window {
             Some(win) => (Some(win), Some("--window")),
+            None if nch == 3 => (
+                Some([lo as f64, hi as f64]),
+                Some("image min..max over all channels"),
+            ),
             None => (Some([lo as f64, hi as f64]), Some("image min..max")),
         },
     };
     let written = match (kind, window) {
         (Kind::Png, Some(win)) => {
-            write_png(&cmd.out, w, h, 1, bits, &output::tone_map(&image, win))
+            write_png(&cmd.out, w, h, nch, bits, &output::tone_map(&image, win))
         }
+        _ if nch == 3 => write_npy_f32(&cmd.out, &[h, w, 3], &image),
         _ => write_npy_f32(&cmd.out, &[h, w], &image),
     };
     written.map_err(|e| {
@@ -111,12 +149,14 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
             up: camera.up,
             slice_grid: [camera.lu, camera.lv],
         },
+        cue,
+        colour: ColourReport::new(&emission, backgrounds.clone()),
         plan: PlanReport::new(
             &plan,
-            Some(c),
-            matches!(cmd.opts.background, crate::cli::BackgroundArg::Value(_)),
+            backgrounds.first().copied(),
+            matches!(cmd.opts.background, BackgroundArg::Value(_)),
         ),
-        memory: MemoryReport::from(memory),
+        memory: MemoryReport::of(memory, backgrounds.len()),
         output: OutputReport {
             path: cmd.out.display().to_string(),
             format: match kind {
@@ -125,6 +165,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
             },
             width: w,
             height: h,
+            channels: nch,
             bits: (kind == Kind::Png).then_some(bits),
             window,
             window_from,
@@ -132,7 +173,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
             image_max: hi,
         },
         times,
-        notes: resolved.note.into_iter().collect(),
+        notes,
     };
     report.emit(g.json, g.quiet);
     Ok(())

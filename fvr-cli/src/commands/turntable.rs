@@ -3,24 +3,37 @@
 //! All frames are rendered before anything is written, so the tone map can be shared (the
 //! global min..max, or `--window`) and an error while rendering leaves no file. If writing
 //! fails part way, the files this run already wrote are removed again (and the frame folder,
-//! if this run created it).
+//! if this run created it). Depth cues, shading and colour are those of `render`; colour frames
+//! are RGB PNGs or an RGB APNG (a GIF is grey).
 
 use super::{check_size, Global};
 use crate::cli::{BackgroundArg, TurntableCmd};
+use crate::colour;
 use crate::failure::{buffer, Failure};
 use crate::geometry;
 use crate::io::write_png;
-use crate::output;
+use crate::look;
+use crate::output::{self, Written};
 use crate::pipeline;
-use crate::report::{InputReport, MemoryReport, PlanReport, Report, Times, TurntableReport};
-use fvr_core::{ImageSize, Memory, Spectrum};
+use crate::report::{
+    ColourReport, CueReport, InputReport, MemoryReport, PlanReport, Report, Times, TurntableReport,
+};
+use fvr_core::{Frame, ImageSize, Memory};
 use num_complex::Complex32;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     pipeline::check_input(&cmd.input)?;
-    let req = pipeline::plan_request(&cmd.opts)?;
+    let look = look::resolve(&cmd.opts.look)?;
+    let tf_path = cmd.opts.look.tf.as_deref();
+    pipeline::check_colour(&cmd.input, tf_path)?;
+    if cmd.gif.is_some() && (tf_path.is_some() || cmd.input.scene.is_some()) {
+        return Err(Failure::usage(
+            "--gif: a GIF is grey; colour (--tf, --scene) needs --apng or --out-dir",
+        ));
+    }
+    let req = pipeline::plan_request(&cmd.opts, &look)?;
     let orbit = geometry::orbit(cmd.axis, cmd.elevation, cmd.view, cmd.frames, cmd.opts.up)?;
     let size = check_size(cmd.opts.size)?;
     if !(cmd.fps.is_finite() && cmd.fps > 0.0 && cmd.fps <= 1000.0) {
@@ -46,6 +59,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
         }
     }
 
+    let tf = tf_path.map(colour::load_tf).transpose()?;
     let mut src = pipeline::load(&cmd.input, g.progress())?;
     let mut times = Times {
         load: src.load_s,
@@ -69,6 +83,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     if cmd.gif.is_some() {
         output::check_gif_size(size.width, size.height)?;
     }
+    let mut emission = pipeline::emission(&mut src, tf.as_ref().zip(tf_path))?;
 
     let t = Instant::now();
     let plan = pipeline::plan(src.dims, &req)?;
@@ -89,27 +104,45 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
 
     let t = Instant::now();
     let bg = pipeline::background(cmd.opts.background);
-    let (spectrum, c) = pipeline::prepare(&plan, &src.data, bg, g.progress())?;
+    let volumes = std::mem::take(&mut emission.volumes);
+    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress())?;
     times.prepare = Some(t.elapsed().as_secs_f64());
-    src.data = Vec::new();
-    let spectrum =
-        Spectrum::from_parts(&plan, &spectrum, c).map_err(|e| Failure::core("spectrum", e))?;
+    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1).collect();
+    let spectra = pipeline::spectra(&plan, &prepared)?;
 
     let t = Instant::now();
     let mut workspace = buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?;
     let n_px = size.width * size.height;
     let mut frames: Vec<Vec<f32>> = Vec::with_capacity(orbit.views.len());
+    let mut images = Vec::with_capacity(spectra.len());
+    for _ in 0..spectra.len() {
+        images.push(buffer(n_px, 0.0f32, "image")?);
+    }
+    let mut cue: Option<CueReport> = None;
+    let mut channels_out = 1;
     let bar = g
         .progress()
         .bar(orbit.views.len() as u64, "rendering frames");
     for v in &orbit.views {
-        let mut image = buffer(n_px, 0.0f32, "image")?;
-        fvr_core::render_plain(&spectrum, v, size, &mut image, &mut workspace)
-            .map_err(|e| Failure::core("render", e))?;
+        let frame = Frame {
+            view: *v,
+            size,
+            cue: look.cue,
+            light: look.light,
+        };
+        let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut workspace)?;
+        let this = CueReport::new(&look, &plan, &fr)?;
+        cue = Some(match cue {
+            None => this,
+            Some(c) => c.worst(&this),
+        });
+        let (nch, image) = output::compose(emission.channels.as_ref(), &images, n_px)?;
+        channels_out = nch;
         frames.push(image);
         bar.inc();
     }
     bar.finish();
+    drop(images);
     times.slice_image = Some(t.elapsed().as_secs_f64());
     drop(workspace);
 
@@ -129,7 +162,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     drop(frames);
 
     let t = Instant::now();
-    let outputs = write_all(cmd, size, bits, &mapped, g)?;
+    let outputs = write_all(cmd, size, channels_out, bits, &mapped, g)?;
     times.write = Some(t.elapsed().as_secs_f64());
 
     TurntableReport {
@@ -143,12 +176,14 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
         up_hint: orbit.views[0].up,
         image_size: side,
         largest_slice_grid: largest,
+        cue: cue.expect("at least one frame"),
+        colour: ColourReport::new(&emission, backgrounds.clone()),
         plan: PlanReport::new(
             &plan,
-            Some(c),
+            backgrounds.first().copied(),
             matches!(cmd.opts.background, BackgroundArg::Value(_)),
         ),
-        memory: MemoryReport::from(memory),
+        memory: MemoryReport::of(memory, backgrounds.len()),
         window,
         window_from,
         bits: if cmd.gif.is_some() && cmd.out_dir.is_none() && cmd.apng.is_none() {
@@ -164,40 +199,16 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Files written so far, removed again unless the run completes.
-struct Written {
-    files: Vec<PathBuf>,
-    created_dir: Option<PathBuf>,
-    done: bool,
-}
-
-impl Drop for Written {
-    fn drop(&mut self) {
-        if self.done {
-            return;
-        }
-        for f in &self.files {
-            let _ = std::fs::remove_file(f);
-        }
-        if let Some(d) = &self.created_dir {
-            let _ = std::fs::remove_dir(d);
-        }
-    }
-}
-
 fn write_all(
     cmd: &TurntableCmd,
     size: ImageSize,
+    channels: usize,
     bits: u8,
     frames: &[Vec<f32>],
     g: Global,
 ) -> Result<Vec<String>, Failure> {
     let (w, h) = (size.width, size.height);
-    let mut written = Written {
-        files: Vec::new(),
-        created_dir: None,
-        done: false,
-    };
+    let mut written = Written::default();
     let fail = |p: &Path, e: std::io::Error| {
         Failure::internal(format!("{}: cannot write: {e}", p.display()))
     };
@@ -210,7 +221,7 @@ fn write_all(
         let bar = g.progress().bar(frames.len() as u64, "writing frames");
         for (k, f) in frames.iter().enumerate() {
             let p = dir.join(output::frame_name(k, frames.len()));
-            write_png(&p, w, h, 1, bits, f).map_err(|e| fail(&p, e))?;
+            write_png(&p, w, h, channels, bits, f).map_err(|e| fail(&p, e))?;
             written.files.push(p);
             bar.inc();
         }
@@ -222,7 +233,7 @@ fn write_all(
         ));
     }
     if let Some(p) = &cmd.apng {
-        output::write_apng(p, w, h, bits, cmd.fps, frames).map_err(|e| fail(p, e))?;
+        output::write_apng(p, w, h, channels, bits, cmd.fps, frames).map_err(|e| fail(p, e))?;
         written.files.push(p.clone());
         outputs.push(format!("APNG {}", p.display()));
     }
@@ -231,6 +242,6 @@ fn write_all(
         written.files.push(p.clone());
         outputs.push(format!("GIF {}", p.display()));
     }
-    written.done = true;
+    written.keep();
     Ok(outputs)
 }

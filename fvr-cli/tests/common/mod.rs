@@ -213,3 +213,56 @@ pub fn vec3(v: &serde_json::Value) -> [f64; 3] {
 pub fn arg_vec(v: [f64; 3]) -> String {
     format!("{},{},{}", v[0], v[1], v[2])
 }
+
+/// Reads a float32 (H, W, 3) colour image written by `fvr`: (width, height, interleaved RGB).
+/// Checks the header's shape too.
+pub fn read_rgb(path: &Path) -> (usize, usize, Vec<f32>) {
+    let bytes = std::fs::read(path).unwrap();
+    let header = String::from_utf8_lossy(&bytes[10..bytes.len().min(128)]).into_owned();
+    let v = fvr_cli::io::load(path, &fvr_cli::io::LoadOptions::default()).unwrap();
+    assert_eq!(v.dtype, "float32");
+    // (H, W, 3) in C order is a "volume" of nx = 3, ny = W, nz = H.
+    assert_eq!(v.dims[0], 3, "an RGB image is (H, W, 3)");
+    let (w, h) = (v.dims[1], v.dims[2]);
+    assert!(
+        header.contains(&format!("'shape': ({h}, {w}, 3)")),
+        "{header}"
+    );
+    (w, h, v.data)
+}
+
+/// Decodes an RGB PNG: (width, height, bit depth, interleaved samples).
+pub fn read_png_rgb(path: &Path) -> (usize, usize, u8, Vec<u16>) {
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut r = dec.read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size().unwrap()];
+    let info = r.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let bits = match info.bit_depth {
+        png::BitDepth::Eight => 8,
+        png::BitDepth::Sixteen => 16,
+        b => panic!("bit depth {b:?}"),
+    };
+    let px = if bits == 8 {
+        buf[..info.buffer_size()]
+            .iter()
+            .map(|&b| b as u16)
+            .collect()
+    } else {
+        buf[..info.buffer_size()]
+            .chunks_exact(2)
+            .map(|c| u16::from_be_bytes([c[0], c[1]]))
+            .collect()
+    };
+    (info.width as usize, info.height as usize, bits, px)
+}
+
+/// One channel (0 = R) of an interleaved RGB image.
+pub fn channel(rgb: &[f32], c: usize) -> Vec<f32> {
+    rgb.iter().skip(c).step_by(3).copied().collect()
+}
+
+/// Runs `fvr` with string arguments.
+pub fn fvr_s(args: &[String]) -> Run {
+    fvr(args)
+}
