@@ -834,6 +834,57 @@ def print_tables(doc):
     print()
 
 
+def markdown_tables(doc) -> str:
+    """Markdown summary of a results JSON (used for README.md): ms/view and slice error per tol."""
+    out = []
+    c = doc["config"]
+    tols = c["tols"]
+    m = doc["machine"]
+    out.append(f"{doc['date']}, {m.get('Model name')}, {m.get('CPU(s)')} CPUs "
+               f"({m.get('Hypervisor vendor', 'bare metal')} guest), threads={c['threads']}; "
+               + ", ".join(f"{k} {v}" for k, v in doc["versions"].items() if k != "python")
+               + f"; N={c['n']}, L={c['L']}, {c['views']} views, {doc.get('rounds_done', c['rounds'])} rounds.")
+    out.append("")
+    out.append("Cells: ms per view (median of quiet rounds) / relative L2 error of view 0's slice. "
+               "`*` = no quiet round. n/a = the library refuses that tolerance.")
+    for mode in ("batch", "single"):
+        rows = [r for r in doc["results"] if r["mode"].startswith(mode)]
+        if not rows:
+            continue
+        out.append("")
+        out.append(f"**{rows[0]['mode']}**" + (": prepare (plan + points) not included, see JSON"
+                                                if mode == "batch" else ": every call pays the full 3D FFT"))
+        out.append("")
+        out.append("| peer | prec | variant | " + " | ".join(f"tol {t:g}" for t in tols) + " |")
+        out.append("|---|---|---|" + "---|" * len(tols))
+        keys = []
+        for r in rows:
+            k = (r["peer"], r["precision"], r["variant"])
+            if k not in keys:
+                keys.append(k)
+        for k in keys:
+            cells = []
+            for t in tols:
+                r = next((r for r in rows if (r["peer"], r["precision"], r["variant"]) == k and r["tol"] == t), None)
+                if r is None:
+                    cells.append("")
+                elif "error" in r:
+                    cells.append("n/a")
+                else:
+                    cells.append(f"{r['ms_per_view']:.2f}{'*' if r.get('noisy') else ''} / {r['error_slice']:.1e}")
+            out.append(f"| {k[0]} | {k[1]} | {k[2]} | " + " | ".join(cells) + " |")
+    if doc.get("fft"):
+        out.append("")
+        out.append("| 3D FFT, 2 threads | size | median ms | min ms | plan ms |")
+        out.append("|---|---|---|---|---|")
+        for r in doc["fft"]:
+            pm = r.get("plan_ms")
+            out.append(f"| {r['peer']} {r['transform']}{' ' + r['flags'] if 'flags' in r else ''} | "
+                       f"{'x'.join(map(str, r['size']))} | {r['ms']:.1f}{'*' if r.get('noisy') else ''} | "
+                       f"{r['ms_min']:.1f} | {'' if pm is None else f'{pm:.0f}'} |")
+    return "\n".join(out) + "\n"
+
+
 # ==========================================================================
 # Main
 # ==========================================================================
@@ -869,12 +920,18 @@ def parse_args(argv=None):
     ap.add_argument("--max-minutes", type=float, default=0.0,
                     help="start no new round after this many minutes (0 = no limit)")
     ap.add_argument("--brute-points", type=int, default=200)
+    ap.add_argument("--markdown-from", default=None, metavar="JSON",
+                    help="print markdown tables of an earlier run's JSON and exit")
     ap.add_argument("--skip-checks", action="store_true", help="skip the N=16/15 convention check")
     return ap.parse_args(argv)
 
 
 def main(argv=None):
     args = parse_args(argv)
+    if args.markdown_from:
+        with open(args.markdown_from) as f:
+            print(markdown_tables(json.load(f)), end="")
+        return 0
     tols = [float(t) for t in args.tols.split(",") if t]
     precs = [p for p in args.precisions.split(",") if p]
     peers = [p for p in args.peers.split(",") if p]
