@@ -104,6 +104,12 @@ impl KernelTable {
         self.degree
     }
 
+    /// The coefficients: `coeffs()[p][t]` multiplies `v^p` for tap `t` (zero for `t >= width`),
+    /// `v = 2u - 1`. For SIMD evaluators that run the same Horner loop as [`Self::weights`].
+    pub fn coeffs(&self) -> &[[f32; MAX_WIDTH]; MAX_DEGREE + 1] {
+        &self.coeffs
+    }
+
     /// The weights of all taps for offset `u` in [0, 1], in f32 (the slice loop's evaluation).
     #[inline]
     pub fn weights(&self, u: f32, out: &mut [f32; MAX_WIDTH]) {
