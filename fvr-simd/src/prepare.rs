@@ -1,0 +1,354 @@
+//! Stage 1, prepare, on several threads: volume -> the Hermitian half spectrum, in exactly
+//! fvr-core's layout and convention (see `fvr_core::spectrum`), so either backend's spectrum
+//! works with either slicer.
+//!
+//! Two parallel passes over the spectrum, each split by index ranges between the threads:
+//!
+//! 1. **x and y, plane by plane** (only the `nz` planes that hold samples): the `ny` sample rows
+//!    of a plane are deapodized, packed and transformed as one batch of rustfft line FFTs
+//!    (length `Mx/2`), untangled into the rows of a per-thread `My x (Mx/2+1)` matrix, which the
+//!    vertical FFT ([`crate::vfft`]) then transforms along y, reading only the `ny` filled rows.
+//!    The matrix (about 270 KB at Mx = My = 256) stays in L2 between the two transforms, and
+//!    each plane is written to the spectrum once, with the y centring phase.
+//! 2. **z, sheet by sheet**: for each `jy`, the `nz` filled rows `(jz, jy)` are gathered into the
+//!    per-thread matrix (each row is a contiguous run of `Mx/2+1` values, so this is `nz`
+//!    unit-stride copies), transformed vertically along z, and scattered back with the z
+//!    centring phase. Thread t owns the sheets `jy` in its share, i.e. the same row range of
+//!    every plane, handed to it as disjoint sub-slices.
+//!
+//! Nothing is zero-filled beforehand: every spectrum element is written by pass 1 (planes
+//! below `nz`) or pass 2 (all planes).
+
+use crate::rfft::RealLine;
+use crate::team::{share, Team};
+use crate::vfft::{put_row, row_vectors, take_row, Direction, VPlan};
+use fvr_core::error::Buffer;
+use fvr_core::{Background, Error, Plan, Spectrum};
+use num_complex::Complex32;
+use rustfft::FftPlanner;
+use wide::f32x8;
+
+/// A spectrum with owned storage (the plan is copied in).
+#[derive(Clone, Debug)]
+pub struct SpectrumBuf {
+    plan: Plan,
+    data: Vec<Complex32>,
+    background: f32,
+}
+
+impl SpectrumBuf {
+    /// Zeroed storage for `plan` (background 0).
+    pub fn new(plan: &Plan) -> SpectrumBuf {
+        SpectrumBuf {
+            plan: *plan,
+            data: vec![Complex32::new(0.0, 0.0); plan.spectrum_len()],
+            background: 0.0,
+        }
+    }
+
+    /// An owned copy of a borrowed spectrum (for example one fvr-core prepared).
+    pub fn from_spectrum(spectrum: &Spectrum) -> SpectrumBuf {
+        SpectrumBuf {
+            plan: *spectrum.plan(),
+            data: spectrum.data().to_vec(),
+            background: spectrum.background(),
+        }
+    }
+
+    /// The borrowed view every slicer takes.
+    pub fn spectrum(&self) -> Result<Spectrum<'_>, Error> {
+        Spectrum::from_parts(&self.plan, &self.data, self.background)
+    }
+
+    /// The plan.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    /// The half spectrum, `data[(jz * My + jy) * (Mx/2 + 1) + jx]`.
+    pub fn data(&self) -> &[Complex32] {
+        &self.data
+    }
+
+    /// The background split off.
+    pub fn background(&self) -> f32 {
+        self.background
+    }
+}
+
+/// Prepares the spectrum of `volume` (x fastest) for `plan` on `threads` threads (0: one per
+/// core). Same result as [`fvr_core::prepare`] up to f32 roundoff.
+pub fn prepare(
+    plan: &Plan,
+    volume: &[f32],
+    background: Background,
+    threads: usize,
+) -> Result<SpectrumBuf, Error> {
+    let mut out = SpectrumBuf {
+        plan: *plan,
+        data: Vec::new(),
+        background: 0.0,
+    };
+    prepare_into(plan, volume, background, threads, &mut out)?;
+    Ok(out)
+}
+
+/// [`prepare`] into existing storage (reused when it already has the right length, so a
+/// repeated prepare does not fault in fresh pages).
+pub fn prepare_into(
+    plan: &Plan,
+    volume: &[f32],
+    background: Background,
+    threads: usize,
+    out: &mut SpectrumBuf,
+) -> Result<(), Error> {
+    let team = Team::new(threads);
+    prepare_with(plan, volume, background, &team, out)
+}
+
+/// Everything fixed for one prepare: tables and line plans.
+struct Tables {
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    dz: Vec<f32>,
+    px: Vec<Complex32>,
+    py: Vec<Complex32>,
+    pz: Vec<Complex32>,
+    xline: RealLine,
+    yplan: VPlan,
+    zplan: VPlan,
+}
+
+/// Per-thread scratch.
+struct Scratch {
+    packed: Vec<Complex32>,
+    fft: Vec<Complex32>,
+    a: Vec<f32x8>,
+    b: Vec<f32x8>,
+}
+
+pub(crate) fn prepare_with(
+    plan: &Plan,
+    volume: &[f32],
+    background: Background,
+    team: &Team,
+    out: &mut SpectrumBuf,
+) -> Result<(), Error> {
+    let dims = plan.dims();
+    let grid = plan.grid();
+    let [nx, ny, nz] = dims;
+    let [mx, my, mz] = grid;
+    let count = nx * ny * nz;
+    if volume.len() != count {
+        return Err(Error::BufferSize {
+            buffer: Buffer::Volume,
+            needed: count,
+            got: volume.len(),
+        });
+    }
+    if let Some(index) = volume.iter().position(|v| !v.is_finite()) {
+        return Err(Error::NonFiniteSample { index });
+    }
+    let c = match background {
+        Background::Value(c) if c.is_finite() => c,
+        Background::Value(_) => return Err(Error::InvalidBackground),
+        Background::BorderMedian => border_median(volume, dims),
+    };
+    let row = mx / 2 + 1;
+    let plane_len = row * my;
+    let slen = plan.spectrum_len();
+    let fft_err = Error::GridTooLarge {
+        needed: mx.max(my).max(mz),
+        max: fvr_core::fft::MAX_LEN,
+    };
+    let tables = tables(plan).ok_or(fft_err)?;
+
+    out.plan = *plan;
+    out.background = c;
+    if out.data.len() != slen {
+        out.data = vec![Complex32::new(0.0, 0.0); slen];
+    }
+    let threads = team.threads();
+    let v = row_vectors(row);
+    let mut scratch: Vec<Scratch> = (0..threads)
+        .map(|_| Scratch {
+            packed: vec![Complex32::new(0.0, 0.0); ny * tables.xline.half()],
+            fft: vec![Complex32::new(0.0, 0.0); tables.xline.scratch_len()],
+            a: vec![f32x8::ZERO; my.max(mz) * v],
+            b: vec![f32x8::ZERO; my.max(mz) * v],
+        })
+        .collect();
+
+    // Pass 1: x and y for the planes that hold samples.
+    {
+        let mut planes = out.data.chunks_exact_mut(plane_len).take(nz).enumerate();
+        let mut work: Vec<Vec<(usize, &mut [Complex32])>> = Vec::with_capacity(threads);
+        for t in 0..threads {
+            work.push(planes.by_ref().take(share(nz, threads, t).len()).collect());
+        }
+        let t = &tables;
+        team.run(
+            work.into_iter().zip(scratch.iter_mut()),
+            |_, (planes, s)| {
+                for (iz, plane) in planes {
+                    xy_plane(t, volume, dims, c, iz, plane, s, v);
+                }
+            },
+        );
+    }
+
+    // Pass 2: z for every (jy, jx) line.
+    {
+        let mut work: Vec<Vec<&mut [Complex32]>> =
+            (0..threads).map(|_| Vec::with_capacity(mz)).collect();
+        for plane in out.data.chunks_exact_mut(plane_len) {
+            let mut rest = plane;
+            for (t, w) in work.iter_mut().enumerate() {
+                let (mine, tail) = rest.split_at_mut(share(my, threads, t).len() * row);
+                w.push(mine);
+                rest = tail;
+            }
+        }
+        let t = &tables;
+        team.run(
+            work.into_iter().zip(scratch.iter_mut()),
+            |_, (mut sheets, s)| {
+                let rows = sheets.first().map_or(0, |p| p.len() / row);
+                for jy in 0..rows {
+                    for (jz, plane) in sheets.iter().enumerate().take(nz) {
+                        put_row(&mut s.a[jz * v..][..v], &plane[jy * row..][..row]);
+                    }
+                    t.zplan.run(&mut s.a, &mut s.b, v, nz);
+                    for (jz, plane) in sheets.iter_mut().enumerate() {
+                        take_row(&mut plane[jy * row..][..row], &s.a[jz * v..][..v], t.pz[jz]);
+                    }
+                }
+            },
+        );
+    }
+    Ok(())
+}
+
+/// x (real to complex) and y transforms of sample plane `iz`, written into `plane`.
+#[allow(clippy::too_many_arguments)]
+fn xy_plane(
+    t: &Tables,
+    volume: &[f32],
+    dims: [usize; 3],
+    c: f32,
+    iz: usize,
+    plane: &mut [Complex32],
+    s: &mut Scratch,
+    v: usize,
+) {
+    let [nx, ny, _] = dims;
+    let h = t.xline.half();
+    let row = h + 1;
+    for iy in 0..ny {
+        let scale = t.dy[iy] * t.dz[iz];
+        let src = &volume[(iz * ny + iy) * nx..][..nx];
+        let dst = &mut s.packed[iy * h..][..h];
+        let sample = |i: usize| {
+            if i < nx {
+                (src[i] - c) * t.dx[i] * scale
+            } else {
+                0.0
+            }
+        };
+        for (m, p) in dst.iter_mut().enumerate() {
+            *p = Complex32::new(sample(2 * m), sample(2 * m + 1));
+        }
+    }
+    t.xline.transform(&mut s.packed[..ny * h], &mut s.fft);
+    for iy in 0..ny {
+        let dst: &mut [Complex32] = bytemuck::cast_slice_mut(&mut s.a[iy * v..][..v]);
+        t.xline
+            .untangle_forward(&s.packed[iy * h..][..h], &mut dst[..row]);
+        for (o, p) in dst[..row].iter_mut().zip(&t.px) {
+            *o *= *p;
+        }
+    }
+    t.yplan.run(&mut s.a, &mut s.b, v, ny);
+    let my = t.yplan.len();
+    for r in 0..my {
+        take_row(&mut plane[r * row..][..row], &s.a[r * v..][..v], t.py[r]);
+    }
+}
+
+fn tables(plan: &Plan) -> Option<Tables> {
+    let dims = plan.dims();
+    let grid = plan.grid();
+    let transform = plan.table().transform();
+    let deapod = |d: usize| -> Vec<f32> {
+        let centre = (dims[d] as f64 - 1.0) * 0.5;
+        (0..dims[d])
+            .map(|i| {
+                if plan.deapodize() {
+                    (1.0 / transform.at((i as f64 - centre) / grid[d] as f64)) as f32
+                } else {
+                    1.0
+                }
+            })
+            .collect()
+    };
+    let mut planner = FftPlanner::new();
+    Some(Tables {
+        dx: deapod(0),
+        dy: deapod(1),
+        dz: deapod(2),
+        px: centring_phase(grid[0] / 2 + 1, grid[0], dims[0], false),
+        py: centring_phase(grid[1], grid[1], dims[1], true),
+        pz: centring_phase(grid[2], grid[2], dims[2], true),
+        xline: RealLine::new(grid[0], false, &mut planner),
+        yplan: VPlan::new(grid[1], Direction::Forward)?,
+        zplan: VPlan::new(grid[2], Direction::Forward)?,
+    })
+}
+
+/// `exp(2 pi i f c / m)` for the first `len` indices, as fvr-core's prepare computes it.
+fn centring_phase(len: usize, m: usize, n: usize, signed: bool) -> Vec<Complex32> {
+    let c = (n as f64 - 1.0) * 0.5;
+    (0..len)
+        .map(|r| {
+            let f = if signed && r >= m / 2 {
+                r as f64 - m as f64
+            } else {
+                r as f64
+            };
+            let (s, co) = (2.0 * core::f64::consts::PI * f * c / m as f64).sin_cos();
+            Complex32::new(co as f32, s as f32)
+        })
+        .collect()
+}
+
+/// The median of the border voxels (any index at 0 or n-1), as fvr-core defines it.
+pub(crate) fn border_median(volume: &[f32], dims: [usize; 3]) -> f32 {
+    let [nx, ny, nz] = dims;
+    let mut b = Vec::new();
+    for iz in 0..nz {
+        for iy in 0..ny {
+            let row = &volume[(iz * ny + iy) * nx..][..nx];
+            if iz == 0 || iz == nz - 1 || iy == 0 || iy == ny - 1 {
+                b.extend_from_slice(row);
+            } else {
+                b.push(row[0]);
+                if nx > 1 {
+                    b.push(row[nx - 1]);
+                }
+            }
+        }
+    }
+    let n = b.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let k = (n - 1) / 2;
+    let (_, lower, upper) = b.select_nth_unstable_by(k, f32::total_cmp);
+    let lower = *lower;
+    if n % 2 == 1 {
+        lower
+    } else {
+        let up = upper.iter().copied().fold(f32::INFINITY, f32::min);
+        0.5 * (lower + up)
+    }
+}

@@ -1,0 +1,541 @@
+//! Stage 2, slice extraction, vectorised: the gridding sum of `fvr_core::slice` at every slice
+//! point, with fvr-core's exact semantics (f64 frequencies, x wrap with its period sign, the
+//! Hermitian flip to `kx >= 0`, direct and mirrored x taps, per-axis period signs).
+//!
+//! Per point the work splits in two, kept apart as in FINUFFT's spreadinterp:
+//!
+//! - **setup** ([`Setup::point`]): the frequency, the three axes' tap starts and offsets, and
+//!   the per-tap weights, one Horner loop over `f32x8` vectors of taps per axis (all `w` taps
+//!   of an axis at once, from the plan's own [`fvr_core::kernel::table::KernelTable`]);
+//!   the taps are described by a [`PointTaps`], generic over the weight type;
+//! - **accumulation** ([`accumulate`]): the `w^3` sum on the Hermitian half. The `w` x taps of a
+//!   point are contiguous in storage (or, mirrored, a contiguous run read backwards), so each
+//!   `(z, y)` tap pair is `NV = ceil(w / 4)` unaligned `f32x8` loads of interleaved complex
+//!   values, weighted by the y weight into a per-plane sum, which is weighted by the z weight;
+//!   one final dot product with the x weights placed in lanes gives the value.
+//!
+//! The accumulation is generic over [`Weight`]: real `f32` weights now; `Complex32` weights
+//! (the complex-shifted kernel of exponential depth cueing) already run through the same loop
+//! and are tested against a scalar reference, so a complex-weight slicer only needs a setup
+//! that produces `PointTaps<Complex32>`.
+//!
+//! Points whose x taps do not fit one window of `4 NV` lanes, or whose loads would run past the
+//! end of the spectrum, take a scalar path over the same `PointTaps` (same sums, same order).
+
+use crate::simd::{cmul, load, reduce_complex, ZERO};
+use fvr_core::kernel::table::{MAX_DEGREE, MAX_WIDTH};
+use fvr_core::Spectrum;
+use num_complex::Complex32;
+use wide::f32x8;
+
+/// Lanes of x weights: up to 16 taps = 4 vectors of 4 complex lanes.
+pub const MAX_VECTORS: usize = MAX_WIDTH / 4;
+
+/// A per-axis tap weight: real now, complex for depth cueing.
+pub trait Weight: Copy + Default + Send + Sync + 'static {
+    /// `acc + row * w`, every complex lane of `row` times the weight.
+    fn fma(acc: f32x8, row: f32x8, w: Self) -> f32x8;
+    /// The weight times a period sign (+-1).
+    fn signed(self, s: f32) -> Self;
+    /// The complex conjugate (identity for real weights).
+    fn conj(self) -> Self;
+    /// `a + b`.
+    fn add(self, b: Self) -> Self;
+    /// `z * w`.
+    fn apply(self, z: Complex32) -> Complex32;
+    /// The x weights of complex lanes `4k .. 4k + 4` laid out to multiply an interleaved vector.
+    fn lanes(w: &[Self; MAX_WIDTH], k: usize) -> f32x8;
+    /// `sum_k line[k] * lanes[k]` lane-wise (complex), reduced to one complex value.
+    fn dot(line: &[f32x8], lanes: &[f32x8]) -> Complex32;
+}
+
+impl Weight for f32 {
+    #[inline(always)]
+    fn fma(acc: f32x8, row: f32x8, w: f32) -> f32x8 {
+        row.mul_add(f32x8::splat(w), acc)
+    }
+    #[inline(always)]
+    fn signed(self, s: f32) -> f32 {
+        self * s
+    }
+    #[inline(always)]
+    fn conj(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn add(self, b: f32) -> f32 {
+        self + b
+    }
+    #[inline(always)]
+    fn apply(self, z: Complex32) -> Complex32 {
+        z * self
+    }
+    #[inline(always)]
+    fn lanes(w: &[f32; MAX_WIDTH], k: usize) -> f32x8 {
+        let b = 4 * k;
+        f32x8::new([
+            w[b],
+            w[b],
+            w[b + 1],
+            w[b + 1],
+            w[b + 2],
+            w[b + 2],
+            w[b + 3],
+            w[b + 3],
+        ])
+    }
+    #[inline(always)]
+    fn dot(line: &[f32x8], lanes: &[f32x8]) -> Complex32 {
+        let mut s = ZERO;
+        for (l, w) in line.iter().zip(lanes) {
+            s = l.mul_add(*w, s);
+        }
+        reduce_complex(s)
+    }
+}
+
+impl Weight for Complex32 {
+    #[inline(always)]
+    fn fma(acc: f32x8, row: f32x8, w: Complex32) -> f32x8 {
+        acc + crate::simd::cmul_scalar(row, w)
+    }
+    #[inline(always)]
+    fn signed(self, s: f32) -> Complex32 {
+        self * s
+    }
+    #[inline(always)]
+    fn conj(self) -> Complex32 {
+        Complex32::conj(&self)
+    }
+    #[inline(always)]
+    fn add(self, b: Complex32) -> Complex32 {
+        self + b
+    }
+    #[inline(always)]
+    fn apply(self, z: Complex32) -> Complex32 {
+        z * self
+    }
+    #[inline(always)]
+    fn lanes(w: &[Complex32; MAX_WIDTH], k: usize) -> f32x8 {
+        let b = 4 * k;
+        f32x8::new([
+            w[b].re,
+            w[b].im,
+            w[b + 1].re,
+            w[b + 1].im,
+            w[b + 2].re,
+            w[b + 2].im,
+            w[b + 3].re,
+            w[b + 3].im,
+        ])
+    }
+    #[inline(always)]
+    fn dot(line: &[f32x8], lanes: &[f32x8]) -> Complex32 {
+        let mut s = ZERO;
+        for (l, w) in line.iter().zip(lanes) {
+            s += cmul(*l, *w);
+        }
+        reduce_complex(s)
+    }
+}
+
+/// The taps of one part of a point's sum (direct, or mirrored through the origin).
+#[derive(Clone, Copy, Debug)]
+pub struct Part<W> {
+    /// x taps: storage column and signed weight.
+    pub x_index: [usize; MAX_WIDTH],
+    /// x weights.
+    pub x_weight: [W; MAX_WIDTH],
+    /// Number of x taps.
+    pub x_len: usize,
+    /// y taps: float offset of the storage row (`2 * row * r`) and signed weight.
+    pub y_offset: [usize; MAX_WIDTH],
+    /// y weights.
+    pub y_weight: [W; MAX_WIDTH],
+    /// z taps: float offset of the storage plane and signed weight.
+    pub z_offset: [usize; MAX_WIDTH],
+    /// z weights.
+    pub z_weight: [W; MAX_WIDTH],
+    /// Number of y and z taps (the kernel width).
+    pub yz_len: usize,
+}
+
+impl<W: Weight> Part<W> {
+    /// No taps.
+    pub fn empty() -> Part<W> {
+        Part {
+            x_index: [0; MAX_WIDTH],
+            x_weight: [W::default(); MAX_WIDTH],
+            x_len: 0,
+            y_offset: [0; MAX_WIDTH],
+            y_weight: [W::default(); MAX_WIDTH],
+            z_offset: [0; MAX_WIDTH],
+            z_weight: [W::default(); MAX_WIDTH],
+            yz_len: 0,
+        }
+    }
+}
+
+/// Everything the accumulation needs for one point: `value = direct + conj(mirrored)`.
+#[derive(Clone, Copy, Debug)]
+pub struct PointTaps<W> {
+    /// Taps read as stored.
+    pub direct: Part<W>,
+    /// Taps whose frequency lies outside the stored half: read at `-j` (weights already
+    /// conjugated), the part's sum is conjugated.
+    pub mirrored: Part<W>,
+}
+
+/// The `w^3` sum of one part: SIMD when its x taps fit `4 NV` lanes from their lowest column
+/// and every load is inside `data`, scalar otherwise. `data` is the spectrum as f32 lanes.
+#[inline(always)]
+pub fn accumulate<W: Weight, const NV: usize>(data: &[f32], part: &Part<W>) -> Complex32 {
+    if part.x_len == 0 {
+        return Complex32::new(0.0, 0.0);
+    }
+    let xs = &part.x_index[..part.x_len];
+    let lo = xs.iter().copied().min().unwrap_or(0);
+    let hi = xs.iter().copied().max().unwrap_or(0);
+    let n = part.yz_len;
+    let zmax = part.z_offset[..n].iter().copied().max().unwrap_or(0);
+    let ymax = part.y_offset[..n].iter().copied().max().unwrap_or(0);
+    if hi - lo >= 4 * NV || zmax + ymax + 2 * lo + 8 * NV > data.len() {
+        return accumulate_scalar(data, part);
+    }
+    let mut xw = [W::default(); MAX_WIDTH];
+    for (i, &x) in xs.iter().enumerate() {
+        xw[x - lo] = xw[x - lo].add(part.x_weight[i]);
+    }
+    let mut lanes = [ZERO; NV];
+    for (k, l) in lanes.iter_mut().enumerate() {
+        *l = W::lanes(&xw, k);
+    }
+    let base = 2 * lo;
+    let mut acc = [ZERO; NV];
+    for iz in 0..n {
+        let zb = base + part.z_offset[iz];
+        let mut plane = [ZERO; NV];
+        for iy in 0..n {
+            let at = zb + part.y_offset[iy];
+            let wy = part.y_weight[iy];
+            for (k, p) in plane.iter_mut().enumerate() {
+                *p = W::fma(*p, load(data, at + 8 * k), wy);
+            }
+        }
+        let wz = part.z_weight[iz];
+        for (a, p) in acc.iter_mut().zip(plane) {
+            *a = W::fma(*a, p, wz);
+        }
+    }
+    W::dot(&acc, &lanes)
+}
+
+/// The same sum, one complex value at a time.
+pub fn accumulate_scalar<W: Weight>(data: &[f32], part: &Part<W>) -> Complex32 {
+    let at = |off: usize| {
+        Complex32::new(
+            data.get(off).copied().unwrap_or(0.0),
+            data.get(off + 1).copied().unwrap_or(0.0),
+        )
+    };
+    let mut acc = Complex32::new(0.0, 0.0);
+    for iz in 0..part.yz_len {
+        let mut plane = Complex32::new(0.0, 0.0);
+        for iy in 0..part.yz_len {
+            let base = part.z_offset[iz] + part.y_offset[iy];
+            let mut line = Complex32::new(0.0, 0.0);
+            for ix in 0..part.x_len {
+                line += part.x_weight[ix].apply(at(base + 2 * part.x_index[ix]));
+            }
+            plane += part.y_weight[iy].apply(line);
+        }
+        acc += part.z_weight[iz].apply(plane);
+    }
+    acc
+}
+
+/// The value of one point from its taps.
+#[inline(always)]
+pub fn evaluate<W: Weight, const NV: usize>(data: &[f32], taps: &PointTaps<W>) -> Complex32 {
+    let d = accumulate::<W, NV>(data, &taps.direct);
+    if taps.mirrored.x_len == 0 {
+        d
+    } else {
+        d + accumulate::<W, NV>(data, &taps.mirrored).conj()
+    }
+}
+
+/// The per-spectrum constants of the real-weight setup.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    grid: [i64; 3],
+    log2: [u32; 3],
+    /// Period sign is -1 (even n) per axis.
+    negative: [bool; 3],
+    /// Float offsets per storage row index along y and z.
+    stride: [usize; 3],
+    width: usize,
+    /// Vectors of taps per axis for the Horner loop (1 for w <= 8, else 2).
+    tap_vectors: usize,
+    degree: usize,
+    /// `coeffs[p][h]`: coefficients of `v^p` for taps `8h .. 8h + 8`.
+    coeffs: [[f32x8; 2]; MAX_DEGREE + 1],
+}
+
+/// What [`Setup::point`] returns besides the taps: conjugate the sum (Hermitian flip), and the
+/// x period sign.
+#[derive(Clone, Copy, Debug)]
+pub struct PointFix {
+    /// Conjugate the value.
+    pub flip: bool,
+    /// Multiply by this sign.
+    pub sign: f32,
+}
+
+impl Setup {
+    /// Constants for `spectrum`.
+    pub fn new(spectrum: &Spectrum) -> Setup {
+        let plan = spectrum.plan();
+        let g = plan.grid();
+        let table = plan.table();
+        let row = spectrum.row_len();
+        let mut coeffs = [[ZERO; 2]; MAX_DEGREE + 1];
+        for (p, c) in table.coeffs().iter().enumerate() {
+            for (h, v) in coeffs[p].iter_mut().enumerate() {
+                let mut a = [0.0f32; 8];
+                a.copy_from_slice(&c[8 * h..8 * h + 8]);
+                *v = f32x8::new(a);
+            }
+        }
+        let signs = spectrum.period_signs();
+        Setup {
+            grid: [g[0] as i64, g[1] as i64, g[2] as i64],
+            log2: [
+                g[0].trailing_zeros(),
+                g[1].trailing_zeros(),
+                g[2].trailing_zeros(),
+            ],
+            negative: [signs[0] < 0.0, signs[1] < 0.0, signs[2] < 0.0],
+            stride: [2, 2 * row, 2 * row * g[1]],
+            width: table.width(),
+            tap_vectors: if table.width() <= 8 { 1 } else { 2 },
+            degree: table.degree(),
+            coeffs,
+        }
+    }
+
+    /// Kernel width.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// `f32x8` vectors an x window needs (`ceil(w / 4)`).
+    pub fn vectors(&self) -> usize {
+        self.width.div_ceil(4)
+    }
+
+    /// All tap weights of one axis at offset `u` (Horner in `v = 2u - 1`, vectors of taps).
+    #[inline(always)]
+    fn weights(&self, u: f32) -> [f32; MAX_WIDTH] {
+        let v = f32x8::splat(2.0 * u - 1.0);
+        let mut out = [0.0f32; MAX_WIDTH];
+        for h in 0..self.tap_vectors {
+            let mut acc = self.coeffs[self.degree][h];
+            for p in (0..self.degree).rev() {
+                acc = acc.mul_add(v, self.coeffs[p][h]);
+            }
+            out[8 * h..8 * h + 8].copy_from_slice(&acc.to_array());
+        }
+        out
+    }
+
+    /// Taps of y or z for frequencies `mirror * (start + t)`: storage offsets, signed weights.
+    #[inline(always)]
+    fn axis(&self, d: usize, start: i64, w: &[f32; MAX_WIDTH], mirror: i64, part: &mut Part<f32>) {
+        let m = self.grid[d];
+        let (offset, weight) = if d == 1 {
+            (&mut part.y_offset, &mut part.y_weight)
+        } else {
+            (&mut part.z_offset, &mut part.z_weight)
+        };
+        for t in 0..self.width {
+            let j = mirror * (start + t as i64);
+            let q = (j + m / 2) >> self.log2[d];
+            let r = (j & (m - 1)) as usize;
+            offset[t] = r * self.stride[d];
+            weight[t] = if self.negative[d] && q & 1 != 0 {
+                -w[t]
+            } else {
+                w[t]
+            };
+        }
+    }
+
+    /// The taps of the point at frequency `k` (cycles per voxel), fvr-core's `Interpolator::at`
+    /// decomposed: `Q(k) = sign * flip?(direct + conj mirrored)`.
+    #[inline(always)]
+    pub fn point(&self, k: [f64; 3], taps: &mut PointTaps<f32>) -> PointFix {
+        let w = self.width;
+        let shift = k[0].round();
+        let sign = if self.negative[0] && (shift as i64) % 2 != 0 {
+            -1.0f32
+        } else {
+            1.0
+        };
+        let mut k = [k[0] - shift, k[1], k[2]];
+        let flip = k[0] < 0.0;
+        if flip {
+            k = [-k[0], -k[1], -k[2]];
+        }
+        let mut start = [0i64; 3];
+        let mut weights = [[0.0f32; MAX_WIDTH]; 3];
+        for d in 0..3 {
+            let p = self.grid[d] as f64 * k[d] - w as f64 * 0.5;
+            let j0 = p.ceil();
+            start[d] = j0 as i64;
+            weights[d] = self.weights((j0 - p) as f32);
+        }
+        let mx = self.grid[0];
+        let (d, m) = (&mut taps.direct, &mut taps.mirrored);
+        d.x_len = 0;
+        m.x_len = 0;
+        for t in 0..w {
+            let j = start[0] + t as i64;
+            let q = (j + mx / 2 - 1) >> self.log2[0];
+            let f = j - (q << self.log2[0]);
+            let wt = if self.negative[0] && q & 1 != 0 {
+                -weights[0][t]
+            } else {
+                weights[0][t]
+            };
+            if f >= 0 {
+                d.x_index[d.x_len] = f as usize;
+                d.x_weight[d.x_len] = wt;
+                d.x_len += 1;
+            } else {
+                m.x_index[m.x_len] = (-f) as usize;
+                m.x_weight[m.x_len] = wt;
+                m.x_len += 1;
+            }
+        }
+        if d.x_len > 0 {
+            d.yz_len = w;
+            self.axis(1, start[1], &weights[1], 1, d);
+            self.axis(2, start[2], &weights[2], 1, d);
+        }
+        if m.x_len > 0 {
+            m.yz_len = w;
+            self.axis(1, start[1], &weights[1], -1, m);
+            self.axis(2, start[2], &weights[2], -1, m);
+        }
+        PointFix { flip, sign }
+    }
+}
+
+/// Fills columns `c0..c1` of the slice's rows `0..=Lv` into `out` (row `ib` at
+/// `out[ib * stride + (a - c0)]`), each value times `pu[a] * pv[ib]`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn fill_block<const NV: usize>(
+    setup: &Setup,
+    data: &[f32],
+    camera: &fvr_core::Camera,
+    cols: std::ops::Range<usize>,
+    out: &mut [Complex32],
+    stride: usize,
+    pu: &[Complex32],
+    pv: &[Complex32],
+) {
+    let (lu, lv) = (camera.lu, camera.lv);
+    let inv_lu = 1.0 / lu as f64;
+    let inv_lv = 1.0 / lv as f64;
+    let (right, up) = (camera.right, camera.up);
+    let mut taps = PointTaps {
+        direct: Part::empty(),
+        mirrored: Part::empty(),
+    };
+    for ib in 0..=lv {
+        let fb = fvr_core::slice::row_frequency(ib, lv);
+        let sv = fb as f64 * inv_lv;
+        let row = &mut out[ib * stride..][..cols.len()];
+        let pb = pv[ib];
+        for ((a, o), pa) in cols.clone().zip(row.iter_mut()).zip(&pu[cols.clone()]) {
+            let su = a as f64 * inv_lu;
+            let k = [
+                su * right[0] + sv * up[0],
+                su * right[1] + sv * up[1],
+                su * right[2] + sv * up[2],
+            ];
+            let fix = setup.point(k, &mut taps);
+            let v = evaluate::<f32, NV>(data, &taps);
+            let v = if fix.flip { v.conj() } else { v };
+            *o = v * fix.sign * (*pa * pb);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn part_for_test<W: Weight>(
+        mk: impl Fn(usize) -> W,
+        lo: usize,
+        w: usize,
+        row: usize,
+    ) -> Part<W> {
+        let mut p = Part::empty();
+        for t in 0..w {
+            p.x_index[t] = lo + t;
+            p.x_weight[t] = mk(t);
+            p.y_offset[t] = 2 * row * (t * 3 % 7);
+            p.y_weight[t] = mk(t + 5);
+            p.z_offset[t] = 2 * row * 7 * (t * 5 % 6);
+            p.z_weight[t] = mk(t + 9);
+        }
+        p.x_len = w;
+        p.yz_len = w;
+        p
+    }
+
+    #[test]
+    fn simd_sum_matches_scalar_for_real_and_complex_weights() {
+        let row = 20;
+        let data: Vec<f32> = (0..2 * row * 7 * 6)
+            .map(|i| ((i * 7919 % 1013) as f32 - 500.0) * 1e-3)
+            .collect();
+        for w in 1..=8usize {
+            let real = part_for_test(|t| 0.1 + 0.07 * t as f32, 3, w, row);
+            let cplx = part_for_test(
+                |t| Complex32::new(0.1 + 0.07 * t as f32, 0.3 - 0.05 * t as f32),
+                3,
+                w,
+                row,
+            );
+            let close = |a: Complex32, b: Complex32| (a - b).norm() <= 1e-5 * (1.0 + b.norm());
+            let (r1, r2) = (
+                accumulate::<f32, 2>(&data, &real),
+                accumulate_scalar(&data, &real),
+            );
+            assert!(close(r1, r2), "w={w}: {r1} vs {r2}");
+            let (c1, c2) = (
+                accumulate::<Complex32, 2>(&data, &cplx),
+                accumulate_scalar(&data, &cplx),
+            );
+            assert!(close(c1, c2), "w={w}: {c1} vs {c2}");
+            // Complex weights with zero imaginary parts are the real weights.
+            let as_c = part_for_test(|t| Complex32::new(0.1 + 0.07 * t as f32, 0.0), 3, w, row);
+            assert!(close(accumulate::<Complex32, 2>(&data, &as_c), r1));
+        }
+        // A window that does not fit, and loads past the end, fall back to the scalar sum.
+        let mut wide = part_for_test(|t| 1.0 + t as f32, 0, 4, row);
+        wide.x_index[3] = 15;
+        assert_eq!(
+            accumulate::<f32, 1>(&data, &wide),
+            accumulate_scalar(&data, &wide)
+        );
+        let tail = part_for_test(|t| 1.0 + t as f32, row - 2, 2, row);
+        let near_end = &data[..tail.z_offset.iter().max().unwrap() + 2 * row * 6 + 2 * row];
+        let v = accumulate::<f32, 4>(near_end, &tail);
+        assert!((v - accumulate_scalar(near_end, &tail)).norm() < 1e-4);
+    }
+}

@@ -1,0 +1,350 @@
+//! fvr-simd against the exact band-limited model (brute-force f64 DTFT) and against fvr-core:
+//! every view kind of `common::test_views`, even/odd/non-cubic volumes and image sizes, eps in
+//! {1e-2, 1e-3, 1e-6}, 1 and 2 threads, spectra swapped between the backends, bitwise
+//! repeatability, and bad input.
+
+mod common;
+
+use common::*;
+use fvr_core::error::Buffer;
+use fvr_core::{
+    prepare, render, Background, Camera, Error, ImageSize, Plan, PlanRequest, Spectrum, View,
+};
+use num_complex::Complex32;
+
+const TOLERANCES: [f64; 3] = [1e-2, 1e-3, 1e-6];
+
+fn core_spectrum(plan: &Plan, volume: &[f32], bg: Background) -> fvr_simd::SpectrumBuf {
+    let mut spec = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
+    let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
+    let s = prepare(plan, volume, bg, &mut spec, &mut scratch).unwrap();
+    fvr_simd::SpectrumBuf::from_spectrum(&s)
+}
+
+fn core_image(spectrum: &Spectrum, view: &View, size: ImageSize) -> Vec<f32> {
+    let mem = spectrum.plan().memory_for_view(view, size).unwrap();
+    let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
+    let mut img = vec![0.0f32; size.width * size.height];
+    render(spectrum, view, size, &mut img, &mut ws).unwrap();
+    img
+}
+
+fn to_f64(v: &[f32]) -> Vec<f64> {
+    v.iter().map(|&x| x as f64).collect()
+}
+
+/// Relative L2 difference of two spectra.
+fn spectrum_diff(a: &[Complex32], b: &[Complex32]) -> f64 {
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).norm_sqr() as f64)
+        .sum();
+    let den: f64 = b.iter().map(|y| y.norm_sqr() as f64).sum();
+    (num / den).sqrt()
+}
+
+#[test]
+fn prepare_matches_core_to_roundoff() {
+    for (dims, seed) in [
+        ([30, 28, 32], 1u64),
+        ([21, 17, 25], 2),
+        ([16, 16, 16], 3),
+        ([5, 3, 2], 4),
+        ([1, 7, 9], 5),
+        ([40, 12, 20], 6),
+    ] {
+        let volume: Vec<f32> = sample_blobs(dims, &random_blobs(dims, 4, seed))
+            .iter()
+            .map(|v| v + 0.25)
+            .collect();
+        for sigma in [2.0, 1.25] {
+            let req = PlanRequest {
+                sigma,
+                ..PlanRequest::tolerance(1e-3)
+            };
+            let plan = Plan::new(dims, &req).unwrap();
+            let want = core_spectrum(&plan, &volume, Background::BorderMedian);
+            for threads in [1, 2, 3] {
+                let got =
+                    fvr_simd::prepare(&plan, &volume, Background::BorderMedian, threads).unwrap();
+                assert_eq!(got.data().len(), want.data().len());
+                assert_eq!(got.background(), want.background(), "{dims:?}");
+                let d = spectrum_diff(got.data(), want.data());
+                assert!(
+                    d < 2e-6,
+                    "{dims:?} sigma {sigma} threads {threads}: {d:.2e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn prepare_is_deterministic_and_reuses_storage() {
+    let dims = [24, 20, 18];
+    let volume = sample_blobs(dims, &random_blobs(dims, 3, 9));
+    let plan = Plan::new(dims, &PlanRequest::tolerance(1e-3)).unwrap();
+    let a = fvr_simd::prepare(&plan, &volume, Background::Value(0.0), 2).unwrap();
+    let mut b = fvr_simd::SpectrumBuf::new(&plan);
+    fvr_simd::prepare_into(&plan, &volume, Background::Value(0.0), 1, &mut b).unwrap();
+    assert_eq!(a.data(), b.data(), "1 and 2 threads");
+    fvr_simd::prepare_into(&plan, &volume, Background::Value(0.0), 2, &mut b).unwrap();
+    assert_eq!(a.data(), b.data(), "repeat into the same storage");
+}
+
+/// For each view: the exact image once, then every eps, both prepares, both renderers and
+/// 1 and 2 threads against it and against fvr-core.
+fn sweep(name: &str, volume: &[f32], dims: [usize; 3], views: &[View]) {
+    let plans: Vec<Plan> = TOLERANCES
+        .iter()
+        .map(|&eps| Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap())
+        .collect();
+    let core_specs: Vec<_> = plans
+        .iter()
+        .map(|p| core_spectrum(p, volume, Background::Value(0.0)))
+        .collect();
+    let simd_specs: Vec<_> = plans
+        .iter()
+        .map(|p| fvr_simd::prepare(p, volume, Background::Value(0.0), 2).unwrap())
+        .collect();
+    let mut renderers: Vec<Vec<fvr_simd::Renderer>> = [1, 2]
+        .iter()
+        .map(|&t| {
+            simd_specs
+                .iter()
+                .map(|s| fvr_simd::Renderer::new(s, t).unwrap())
+                .collect()
+        })
+        .collect();
+    let mut worst = [[0.0f64; 2]; 3];
+    for (i, view) in views.iter().enumerate() {
+        let mut size = covering_size(view, dims);
+        match i % 3 {
+            1 => {
+                size = ImageSize {
+                    width: size.width + 1,
+                    height: size.height - 1,
+                }
+            }
+            2 => {
+                size = ImageSize {
+                    width: size.width + 3,
+                    height: size.height,
+                }
+            }
+            _ => {}
+        }
+        let cam = Camera::new(view, size, dims).unwrap();
+        let exact = exact_image(volume, dims, &cam, 0.0);
+        for (j, eps) in TOLERANCES.iter().enumerate() {
+            let core_img = core_image(&core_specs[j].spectrum().unwrap(), view, size);
+            let core_err = rel_l2(&core_img, &exact);
+            let mut first: Option<Vec<f32>> = None;
+            for (ti, rs) in renderers.iter_mut().enumerate() {
+                let mut img = vec![0.0f32; size.width * size.height];
+                let got = rs[j].render(view, size, &mut img).unwrap();
+                assert_eq!(got, cam);
+                let err = rel_l2(&img, &exact);
+                let vs_core = rel_l2(&img, &to_f64(&core_img));
+                worst[j][0] = worst[j][0].max(err);
+                worst[j][1] = worst[j][1].max(vs_core);
+                let ctx = format!(
+                    "{name}: view {:?} size {}x{} eps {eps:e} threads {}",
+                    view.direction,
+                    size.width,
+                    size.height,
+                    ti + 1
+                );
+                assert!(err <= *eps, "{ctx}: error {err:.3e} (core {core_err:.3e})");
+                assert!(vs_core <= *eps, "{ctx}: vs core {vs_core:.3e}");
+                // The same request again: bitwise the same image.
+                let mut again = vec![0.0f32; img.len()];
+                rs[j].render(view, size, &mut again).unwrap();
+                assert_eq!(img, again, "{ctx}: repeat");
+                match &first {
+                    None => first = Some(img),
+                    Some(f) => assert_eq!(f, &img, "{ctx}: 1 vs 2 threads"),
+                }
+            }
+            // The spectra are interchangeable: core's with the SIMD renderer, the SIMD one
+            // with core's renderer.
+            let mut swapped = fvr_simd::Renderer::new(&core_specs[j], 2).unwrap();
+            let mut img = vec![0.0f32; size.width * size.height];
+            swapped.render(view, size, &mut img).unwrap();
+            assert!(
+                rel_l2(&img, &exact) <= *eps,
+                "{name}: core spectrum, simd renderer"
+            );
+            let img = core_image(&simd_specs[j].spectrum().unwrap(), view, size);
+            assert!(
+                rel_l2(&img, &exact) <= *eps,
+                "{name}: simd spectrum, core renderer"
+            );
+        }
+    }
+    for (j, eps) in TOLERANCES.iter().enumerate() {
+        eprintln!(
+            "{name}: eps {eps:e} w {} worst vs exact {:.2e} worst vs core {:.2e}",
+            plans[j].kernel().width,
+            worst[j][0],
+            worst[j][1]
+        );
+    }
+}
+
+#[test]
+fn smooth_volume_matches_exact_and_core() {
+    let dims = [30, 28, 32];
+    let volume = sample_blobs(dims, &random_blobs(dims, 6, 7));
+    sweep("blobs 30x28x32", &volume, dims, &test_views(7, 11));
+}
+
+#[test]
+fn odd_volume_matches_exact_and_core() {
+    let dims = [21, 17, 25];
+    let volume = sample_blobs(dims, &random_blobs(dims, 4, 3));
+    sweep("blobs 21x17x25", &volume, dims, &test_views(7, 5));
+}
+
+#[test]
+fn hard_volume_matches_exact_and_core() {
+    let dims = [31, 24, 27];
+    sweep(
+        "sphere+slab 31x24x27",
+        &sphere_and_slab(dims),
+        dims,
+        &test_views(5, 23),
+    );
+}
+
+#[test]
+fn tiny_and_flat_volumes_match_core() {
+    // Grids of 4 or 8 cells: the kernel wraps around the whole period, x taps mirror and
+    // alias onto each other; the scalar fallback and the lane windows must agree with core.
+    for dims in [[1, 1, 1], [2, 3, 1], [5, 3, 2], [3, 9, 4]] {
+        let volume: Vec<f32> = (0..dims.iter().product::<usize>())
+            .map(|i| ((i * 37) % 11) as f32 * 0.1 + 0.5)
+            .collect();
+        for eps in [1e-2, 1e-6] {
+            let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+            let core = core_spectrum(&plan, &volume, Background::Value(0.0));
+            for view in test_views(3, 17) {
+                let size = covering_size(&view, dims);
+                let want = core_image(&core.spectrum().unwrap(), &view, size);
+                for threads in [1, 2] {
+                    let mut r = fvr_simd::Renderer::new(&core, threads).unwrap();
+                    let mut img = vec![0.0f32; size.width * size.height];
+                    r.render(&view, size, &mut img).unwrap();
+                    let d = rel_l2(&img, &to_f64(&want));
+                    assert!(d <= eps.max(1e-6), "{dims:?} eps {eps:e} {view:?}: {d:.2e}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn background_box_term_matches_exact() {
+    let dims = [24, 20, 22];
+    let volume: Vec<f32> = sample_blobs(dims, &random_blobs(dims, 3, 5))
+        .iter()
+        .map(|v| v * 300.0 - 1000.0)
+        .collect();
+    let plan = Plan::new(dims, &PlanRequest::tolerance(1e-4)).unwrap();
+    let spec = fvr_simd::prepare(&plan, &volume, Background::BorderMedian, 2).unwrap();
+    assert_eq!(spec.background(), -1000.0);
+    let mut r = fvr_simd::Renderer::new(&spec, 2).unwrap();
+    for view in test_views(3, 77) {
+        let size = covering_size(&view, dims);
+        let cam = Camera::new(&view, size, dims).unwrap();
+        let exact = exact_image(&volume, dims, &cam, -1000.0);
+        let mut img = vec![0.0f32; size.width * size.height];
+        r.render(&view, size, &mut img).unwrap();
+        let err = rel_l2(&img, &exact);
+        assert!(err <= 1e-4, "{view:?}: {err:.3e}");
+    }
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let dims = [8, 8, 8];
+    let plan = Plan::new(dims, &PlanRequest::default()).unwrap();
+    let good = vec![1.0f32; 512];
+    assert_eq!(
+        fvr_simd::prepare(&plan, &good[..511], Background::Value(0.0), 2).unwrap_err(),
+        Error::BufferSize {
+            buffer: Buffer::Volume,
+            needed: 512,
+            got: 511
+        }
+    );
+    let mut nan = good.clone();
+    nan[100] = f32::NAN;
+    assert_eq!(
+        fvr_simd::prepare(&plan, &nan, Background::Value(0.0), 2).unwrap_err(),
+        Error::NonFiniteSample { index: 100 }
+    );
+    assert_eq!(
+        fvr_simd::prepare(&plan, &good, Background::Value(f32::INFINITY), 1).unwrap_err(),
+        Error::InvalidBackground
+    );
+    // Zero threads means one per core.
+    let spec = fvr_simd::prepare(&plan, &good, Background::Value(0.0), 0).unwrap();
+    let mut r = fvr_simd::Renderer::new(&spec, 0).unwrap();
+    assert!(r.threads() >= 1);
+    let size = ImageSize {
+        width: 12,
+        height: 10,
+    };
+    let mut img = vec![0.0f32; 120];
+    assert_eq!(
+        r.render(&View::along([0.0, 0.0, 0.0]), size, &mut img),
+        Err(Error::InvalidView)
+    );
+    assert_eq!(
+        r.render(&View::along([0.0, 1.0, 0.0]), size, &mut img),
+        Err(Error::UpParallelToView)
+    );
+    assert!(matches!(
+        r.render(&View::along([0.0, 0.0, 1.0]), size, &mut img[..119]),
+        Err(Error::BufferSize {
+            buffer: Buffer::Image,
+            ..
+        })
+    ));
+    assert!(matches!(
+        r.render(
+            &View::along([0.0, 0.0, 1.0]),
+            ImageSize {
+                width: 0,
+                height: 3
+            },
+            &mut img
+        ),
+        Err(Error::InvalidImageSize { .. })
+    ));
+    assert!(matches!(
+        r.render(
+            &View::along([0.0, 0.0, 1.0]),
+            ImageSize {
+                width: 5000,
+                height: 3
+            },
+            &mut img
+        ),
+        Err(Error::InvalidImageSize { .. })
+    ));
+    // A spectrum from a different plan cannot be built from too little data.
+    let other = Plan::new([16, 16, 16], &PlanRequest::default()).unwrap();
+    assert_eq!(
+        Spectrum::from_parts(&other, spec.data(), 0.0).unwrap_err(),
+        Error::SpectrumMismatch
+    );
+    // An axis view of a constant volume is the sum along the ray: 8 per pixel.
+    r.render(&View::along([0.0, 0.0, 1.0]), size, &mut img)
+        .unwrap();
+    let cam = Camera::new(&View::along([0.0, 0.0, 1.0]), size, dims).unwrap();
+    let exact = exact_image(&good, dims, &cam, 0.0);
+    assert!(rel_l2(&img, &exact) < 1e-3);
+}
