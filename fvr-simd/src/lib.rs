@@ -23,7 +23,9 @@
 
 // Numerical loops index several arrays by the same tap or axis; iterators would hide that.
 #![allow(clippy::needless_range_loop)]
-#![forbid(unsafe_code)]
+// One unsafe function, the unchecked vector load of the slice's inner loop (see
+// `slice::window_n`); everything else is safe code.
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod prepare;

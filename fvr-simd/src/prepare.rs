@@ -247,17 +247,13 @@ fn xy_plane(
     for iy in 0..ny {
         let scale = t.dy[iy] * t.dz[iz];
         let src = &volume[(iz * ny + iy) * nx..][..nx];
-        let dst = &mut s.packed[iy * h..][..h];
-        let sample = |i: usize| {
-            if i < nx {
-                (src[i] - c) * t.dx[i] * scale
-            } else {
-                0.0
-            }
-        };
-        for (m, p) in dst.iter_mut().enumerate() {
-            *p = Complex32::new(sample(2 * m), sample(2 * m + 1));
+        // Packed as z[m] = x[2m] + i x[2m+1]: the real line is the float view of the row.
+        let dst: &mut [f32] = bytemuck::cast_slice_mut(&mut s.packed[iy * h..][..h]);
+        let (head, tail) = dst.split_at_mut(nx.min(2 * h));
+        for ((o, &x), &d) in head.iter_mut().zip(src).zip(&t.dx) {
+            *o = (x - c) * d * scale;
         }
+        tail.fill(0.0);
     }
     t.xline.transform(&mut s.packed[..ny * h], &mut s.fft);
     for iy in 0..ny {

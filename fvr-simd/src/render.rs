@@ -27,7 +27,7 @@ use fvr_core::slice::row_frequency;
 use fvr_core::{Camera, Error, ImageSize, Spectrum, View};
 use num_complex::Complex32;
 use rustfft::FftPlanner;
-use wide::f32x8;
+use wide::{f32x16, f32x8};
 
 /// Something a [`Renderer`] can slice: fvr-core's borrowed [`Spectrum`] or a [`SpectrumBuf`].
 pub trait SpectrumSource<'a> {
@@ -57,6 +57,8 @@ struct Block {
     data: Vec<f32x8>,
     /// Stockham scratch, `Lv` rows.
     scratch: Vec<f32x8>,
+    /// A copy of `data` kept by the benchmark hooks.
+    saved: Vec<f32x8>,
 }
 
 /// One thread's buffers for the row transforms.
@@ -142,15 +144,33 @@ impl<'a> Renderer<'a> {
         Ok(camera)
     }
 
-    /// Phase 1 only (slice, symmetrise, column FFTs), for benchmarks of the stages.
+    /// The slice stage alone (slice with phases, symmetrisation), for benchmarks.
     #[doc(hidden)]
-    pub fn bench_slice_and_columns(&mut self, camera: &Camera, columns: bool) -> Result<(), Error> {
-        self.phase1(camera, true, columns)
+    pub fn bench_slice(&mut self, camera: &Camera) -> Result<(), Error> {
+        self.phase1(camera, true, false)
     }
 
-    /// Phase 2 only, on the blocks phase 1 left, for benchmarks of the stages.
+    /// Saves the slice blocks phase 1 left, for [`Renderer::bench_image`].
     #[doc(hidden)]
-    pub fn bench_rows(&mut self, camera: &Camera, image: &mut [f32]) -> Result<(), Error> {
+    pub fn bench_save(&mut self) {
+        for b in &mut self.blocks {
+            b.saved.clone_from(&b.data);
+        }
+    }
+
+    /// Restores the blocks saved by [`Renderer::bench_save`] (untimed benchmark setup).
+    #[doc(hidden)]
+    pub fn bench_restore(&mut self) {
+        for b in &mut self.blocks {
+            let n = b.saved.len().min(b.data.len());
+            b.data[..n].copy_from_slice(&b.saved[..n]);
+        }
+    }
+
+    /// The image stage alone (column FFTs, rows, crop, box term) on the restored slice.
+    #[doc(hidden)]
+    pub fn bench_image(&mut self, camera: &Camera, image: &mut [f32]) -> Result<(), Error> {
+        self.phase1(camera, false, true)?;
         self.rows_to_image(camera, image)
     }
 
@@ -227,12 +247,21 @@ impl<'a> Renderer<'a> {
             if slice {
                 let out: &mut [Complex32] = bytemuck::cast_slice_mut(&mut b.data[..(lv + 1) * b.v]);
                 let c = b.cols.clone();
-                match nv {
-                    1 => fill_block::<1>(setup, data, camera, c, out, stride, pu, pv),
-                    2 => fill_block::<2>(setup, data, camera, c, out, stride, pu, pv),
-                    3 => fill_block::<3>(setup, data, camera, c, out, stride, pu, pv),
-                    _ => fill_block::<4>(setup, data, camera, c, out, stride, pu, pv),
-                }
+                // Widths up to 8 get a fast path compiled for their width; wider kernels (and
+                // every point the fast path declines) take the general one.
+                let f = match (setup.width(), nv) {
+                    (1, _) => fill_block::<f32x8, 1, 1>,
+                    (2, _) => fill_block::<f32x8, 2, 1>,
+                    (3, _) => fill_block::<f32x8, 3, 1>,
+                    (4, _) => fill_block::<f32x8, 4, 1>,
+                    (5, _) => fill_block::<f32x16, 5, 2>,
+                    (6, _) => fill_block::<f32x16, 6, 2>,
+                    (7, _) => fill_block::<f32x16, 7, 2>,
+                    (8, _) => fill_block::<f32x16, 8, 2>,
+                    (_, 3) => fill_block::<f32x16, 0, 3>,
+                    _ => fill_block::<f32x16, 0, 4>,
+                };
+                f(setup, data, camera, c, out, stride, pu, pv);
                 symmetrise(out, stride, b.cols.clone(), lu, lv);
             }
             if columns {

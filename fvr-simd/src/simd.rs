@@ -5,7 +5,7 @@
 //! lane code that computes the same values.
 
 use num_complex::Complex32;
-use wide::f32x8;
+use wide::{f32x16, f32x8};
 
 /// Zero.
 pub const ZERO: f32x8 = f32x8::ZERO;
@@ -70,6 +70,31 @@ pub fn cmul(v: f32x8, w: f32x8) -> f32x8 {
     mul_addsub(v, wr, swap_pairs(v) * wi)
 }
 
+/// `[w0, w0, w1, w1, w2, w2, w3, w3]` and `[w4, w4, ..., w7, w7]`: real weights of 8 taps
+/// laid out to multiply interleaved complex lanes.
+#[inline(always)]
+pub fn duplicate_lanes(w: f32x8) -> (f32x8, f32x8) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    {
+        use core::arch::x86_64::__m256;
+        let m = safe_arch::m256(<__m256>::from(w));
+        let lo = safe_arch::unpack_lo_m256(m, m); // w0 w0 w1 w1 | w4 w4 w5 w5
+        let hi = safe_arch::unpack_hi_m256(m, m); // w2 w2 w3 w3 | w6 w6 w7 w7
+        (
+            f32x8::from(safe_arch::permute2z_m256::<0x20>(lo, hi).0),
+            f32x8::from(safe_arch::permute2z_m256::<0x31>(lo, hi).0),
+        )
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        let a = w.to_array();
+        (
+            f32x8::new([a[0], a[0], a[1], a[1], a[2], a[2], a[3], a[3]]),
+            f32x8::new([a[4], a[4], a[5], a[5], a[6], a[6], a[7], a[7]]),
+        )
+    }
+}
+
 /// `-i v` (forward radix-4 rotation): `(re, im) -> (im, -re)`.
 #[inline(always)]
 pub fn mul_neg_i(v: f32x8) -> f32x8 {
@@ -95,8 +120,167 @@ pub fn load(s: &[f32], at: usize) -> f32x8 {
 /// Sum of the real (even) lanes and of the imaginary (odd) lanes.
 #[inline(always)]
 pub fn reduce_complex(v: f32x8) -> Complex32 {
-    let a = v.to_array();
-    Complex32::new((a[0] + a[2]) + (a[4] + a[6]), (a[1] + a[3]) + (a[5] + a[7]))
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    {
+        use core::arch::x86_64::__m256;
+        let m = safe_arch::m256(<__m256>::from(v));
+        // (c0 + c2, c1 + c3) in both 128-bit halves, then the two halves' sum.
+        let h = safe_arch::add_m256(m, safe_arch::permute2z_m256::<0x01>(m, m));
+        let q = safe_arch::add_m256(h, safe_arch::permute_m256::<0b01_00_11_10>(h));
+        let a = f32x8::from(q.0).to_array();
+        Complex32::new(a[0], a[1])
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        let a = v.to_array();
+        Complex32::new((a[0] + a[4]) + (a[2] + a[6]), (a[1] + a[5]) + (a[3] + a[7]))
+    }
+}
+
+/// A vector of interleaved complex f32 lanes: `f32x8` (4 complex) or `f32x16` (8 complex).
+/// With AVX-512 enabled at compile time `f32x16` is one zmm register, otherwise two ymm.
+pub trait Vector: bytemuck::Pod + Send + Sync + 'static {
+    /// f32 lanes.
+    const FLOATS: usize;
+    /// All zeros.
+    fn zero() -> Self;
+    /// All lanes `x`.
+    fn splat(x: f32) -> Self;
+    /// `[-x, x, -x, x, ...]`.
+    fn alternate(x: f32) -> Self;
+    /// The first `FLOATS` values of `s` (zeros if `s` is shorter).
+    fn load(s: &[f32]) -> Self;
+    /// `self * b + c`.
+    fn mul_add(self, b: Self, c: Self) -> Self;
+    /// `self * b`.
+    fn mul(self, b: Self) -> Self;
+    /// `self + b`.
+    fn add(self, b: Self) -> Self;
+    /// Swaps re and im of every complex lane.
+    fn swap_pairs(self) -> Self;
+    /// The sum of the complex lanes.
+    fn reduce_complex(self) -> Complex32;
+    /// Builds the vector from f32x8 halves (`hi` ignored by `f32x8`).
+    fn from_halves(lo: f32x8, hi: f32x8) -> Self;
+    /// The lanes as an array of complex values (up to 8; the rest zero).
+    fn to_complex(self) -> [Complex32; 8];
+}
+
+impl Vector for f32x8 {
+    const FLOATS: usize = 8;
+    #[inline(always)]
+    fn zero() -> Self {
+        ZERO
+    }
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        f32x8::splat(x)
+    }
+    #[inline(always)]
+    fn alternate(x: f32) -> Self {
+        f32x8::new([-x, x, -x, x, -x, x, -x, x])
+    }
+    #[inline(always)]
+    fn load(s: &[f32]) -> Self {
+        load(s, 0)
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        f32x8::mul_add(self, b, c)
+    }
+    #[inline(always)]
+    fn mul(self, b: Self) -> Self {
+        self * b
+    }
+    #[inline(always)]
+    fn add(self, b: Self) -> Self {
+        self + b
+    }
+    #[inline(always)]
+    fn swap_pairs(self) -> Self {
+        swap_pairs(self)
+    }
+    #[inline(always)]
+    fn reduce_complex(self) -> Complex32 {
+        reduce_complex(self)
+    }
+    #[inline(always)]
+    fn from_halves(lo: f32x8, _hi: f32x8) -> Self {
+        lo
+    }
+    fn to_complex(self) -> [Complex32; 8] {
+        let a = self.to_array();
+        let mut out = [Complex32::new(0.0, 0.0); 8];
+        for i in 0..4 {
+            out[i] = Complex32::new(a[2 * i], a[2 * i + 1]);
+        }
+        out
+    }
+}
+
+impl Vector for f32x16 {
+    const FLOATS: usize = 16;
+    #[inline(always)]
+    fn zero() -> Self {
+        f32x16::ZERO
+    }
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        f32x16::splat(x)
+    }
+    #[inline(always)]
+    fn alternate(x: f32) -> Self {
+        f32x16::new([-x, x, -x, x, -x, x, -x, x, -x, x, -x, x, -x, x, -x, x])
+    }
+    #[inline(always)]
+    fn load(s: &[f32]) -> Self {
+        s.get(..16)
+            .and_then(|c| <[f32; 16]>::try_from(c).ok())
+            .map_or(f32x16::ZERO, f32x16::new)
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        f32x16::mul_add(self, b, c)
+    }
+    #[inline(always)]
+    fn mul(self, b: Self) -> Self {
+        self * b
+    }
+    #[inline(always)]
+    fn add(self, b: Self) -> Self {
+        self + b
+    }
+    #[inline(always)]
+    fn swap_pairs(self) -> Self {
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+        {
+            use core::arch::x86_64::__m512;
+            let m = safe_arch::m512(<__m512>::from(self));
+            f32x16::from(safe_arch::shuffle_m512::<0b10_11_00_01>(m, m).0)
+        }
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+        {
+            let [lo, hi]: [f32x8; 2] = bytemuck::cast(self);
+            bytemuck::cast([swap_pairs(lo), swap_pairs(hi)])
+        }
+    }
+    #[inline(always)]
+    fn reduce_complex(self) -> Complex32 {
+        let [lo, hi]: [f32x8; 2] = bytemuck::cast(self);
+        reduce_complex(lo + hi)
+    }
+    #[inline(always)]
+    fn from_halves(lo: f32x8, hi: f32x8) -> Self {
+        bytemuck::cast([lo, hi])
+    }
+    fn to_complex(self) -> [Complex32; 8] {
+        let a = self.to_array();
+        let mut out = [Complex32::new(0.0, 0.0); 8];
+        for i in 0..8 {
+            out[i] = Complex32::new(a[2 * i], a[2 * i + 1]);
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -141,7 +325,18 @@ mod tests {
             assert!(close(lanes(mul_i(v))[i], x[i] * Complex32::new(0.0, 1.0)));
             assert_eq!(lanes(swap_pairs(v))[i], Complex32::new(x[i].im, x[i].re));
         }
+        let (l0, l1) = duplicate_lanes(f32x8::new([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]));
+        assert_eq!(l0.to_array(), [1.0, 1.0, 2.0, 2.0, 3.0, 3.0, 4.0, 4.0]);
+        assert_eq!(l1.to_array(), [5.0, 5.0, 6.0, 6.0, 7.0, 7.0, 8.0, 8.0]);
         let s = reduce_complex(v);
         assert!(close(s, x[0] + x[1] + x[2] + x[3]));
+        let v16 = <f32x16 as Vector>::from_halves(pack(x), pack(y));
+        let sw = v16.swap_pairs().to_complex();
+        for i in 0..4 {
+            assert_eq!(sw[i], Complex32::new(x[i].im, x[i].re));
+            assert_eq!(sw[4 + i], Complex32::new(y[i].im, y[i].re));
+        }
+        let total: Complex32 = x.iter().chain(&y).sum();
+        assert!(close(v16.reduce_complex(), total));
     }
 }

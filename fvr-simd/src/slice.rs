@@ -22,19 +22,20 @@
 //! Points whose x taps do not fit one window of `4 NV` lanes, or whose loads would run past the
 //! end of the spectrum, take a scalar path over the same `PointTaps` (same sums, same order).
 
-use crate::simd::{cmul, load, reduce_complex, ZERO};
+use crate::simd::{load, Vector, ZERO};
 use fvr_core::kernel::table::{MAX_DEGREE, MAX_WIDTH};
 use fvr_core::Spectrum;
 use num_complex::Complex32;
-use wide::f32x8;
+use wide::{f32x8, i32x8};
 
 /// Lanes of x weights: up to 16 taps = 4 vectors of 4 complex lanes.
 pub const MAX_VECTORS: usize = MAX_WIDTH / 4;
 
-/// A per-axis tap weight: real now, complex for depth cueing.
+/// A per-axis tap weight: real now, complex for depth cueing. The vector methods are generic
+/// over the [`Vector`] width, so the same accumulation runs on `f32x8` and `f32x16`.
 pub trait Weight: Copy + Default + Send + Sync + 'static {
     /// `acc + row * w`, every complex lane of `row` times the weight.
-    fn fma(acc: f32x8, row: f32x8, w: Self) -> f32x8;
+    fn fma<V: Vector>(acc: V, row: V, w: Self) -> V;
     /// The weight times a period sign (+-1).
     fn signed(self, s: f32) -> Self;
     /// The complex conjugate (identity for real weights).
@@ -43,16 +44,15 @@ pub trait Weight: Copy + Default + Send + Sync + 'static {
     fn add(self, b: Self) -> Self;
     /// `z * w`.
     fn apply(self, z: Complex32) -> Complex32;
-    /// The x weights of complex lanes `4k .. 4k + 4` laid out to multiply an interleaved vector.
-    fn lanes(w: &[Self; MAX_WIDTH], k: usize) -> f32x8;
-    /// `sum_k line[k] * lanes[k]` lane-wise (complex), reduced to one complex value.
-    fn dot(line: &[f32x8], lanes: &[f32x8]) -> Complex32;
+    /// `sum_t line[t] * w[t]` over the complex lanes `t` of the vectors of `line`, where
+    /// `w[t]` is the weight of lane t.
+    fn dot<V: Vector>(line: &[V], w: &[Self; MAX_WIDTH]) -> Complex32;
 }
 
 impl Weight for f32 {
     #[inline(always)]
-    fn fma(acc: f32x8, row: f32x8, w: f32) -> f32x8 {
-        row.mul_add(f32x8::splat(w), acc)
+    fn fma<V: Vector>(acc: V, row: V, w: f32) -> V {
+        row.mul_add(V::splat(w), acc)
     }
     #[inline(always)]
     fn signed(self, s: f32) -> f32 {
@@ -71,33 +71,32 @@ impl Weight for f32 {
         z * self
     }
     #[inline(always)]
-    fn lanes(w: &[f32; MAX_WIDTH], k: usize) -> f32x8 {
-        let b = 4 * k;
-        f32x8::new([
-            w[b],
-            w[b],
-            w[b + 1],
-            w[b + 1],
-            w[b + 2],
-            w[b + 2],
-            w[b + 3],
-            w[b + 3],
-        ])
-    }
-    #[inline(always)]
-    fn dot(line: &[f32x8], lanes: &[f32x8]) -> Complex32 {
-        let mut s = ZERO;
-        for (l, w) in line.iter().zip(lanes) {
-            s = l.mul_add(*w, s);
+    fn dot<V: Vector>(line: &[V], w: &[f32; MAX_WIDTH]) -> Complex32 {
+        let per = V::FLOATS / 2;
+        let mut s = V::zero();
+        for (k, l) in line.iter().enumerate() {
+            let b = k * per;
+            let lo = dup_real(w, b);
+            let hi = if per > 4 { dup_real(w, b + 4) } else { ZERO };
+            s = l.mul_add(V::from_halves(lo, hi), s);
         }
-        reduce_complex(s)
+        s.reduce_complex()
     }
+}
+
+/// `[w[b], w[b], w[b+1], w[b+1], .., w[b+3], w[b+3]]` (zeros past the end).
+#[inline(always)]
+fn dup_real(w: &[f32; MAX_WIDTH], b: usize) -> f32x8 {
+    let g = |i: usize| w.get(b + i).copied().unwrap_or(0.0);
+    f32x8::new([g(0), g(0), g(1), g(1), g(2), g(2), g(3), g(3)])
 }
 
 impl Weight for Complex32 {
     #[inline(always)]
-    fn fma(acc: f32x8, row: f32x8, w: Complex32) -> f32x8 {
-        acc + crate::simd::cmul_scalar(row, w)
+    fn fma<V: Vector>(acc: V, row: V, w: Complex32) -> V {
+        // row * w = row * re + swap(row) * [-im, im, ...]
+        row.swap_pairs()
+            .mul_add(V::alternate(w.im), row.mul_add(V::splat(w.re), acc))
     }
     #[inline(always)]
     fn signed(self, s: f32) -> Complex32 {
@@ -116,26 +115,17 @@ impl Weight for Complex32 {
         z * self
     }
     #[inline(always)]
-    fn lanes(w: &[Complex32; MAX_WIDTH], k: usize) -> f32x8 {
-        let b = 4 * k;
-        f32x8::new([
-            w[b].re,
-            w[b].im,
-            w[b + 1].re,
-            w[b + 1].im,
-            w[b + 2].re,
-            w[b + 2].im,
-            w[b + 3].re,
-            w[b + 3].im,
-        ])
-    }
-    #[inline(always)]
-    fn dot(line: &[f32x8], lanes: &[f32x8]) -> Complex32 {
-        let mut s = ZERO;
-        for (l, w) in line.iter().zip(lanes) {
-            s += cmul(*l, *w);
+    fn dot<V: Vector>(line: &[V], w: &[Complex32; MAX_WIDTH]) -> Complex32 {
+        let per = V::FLOATS / 2;
+        let mut s = Complex32::new(0.0, 0.0);
+        for (k, l) in line.iter().enumerate() {
+            for (i, z) in l.to_complex().iter().enumerate().take(per) {
+                if let Some(wt) = w.get(k * per + i) {
+                    s += z * wt;
+                }
+            }
         }
-        reduce_complex(s)
+        s
     }
 }
 
@@ -206,28 +196,97 @@ pub fn accumulate<W: Weight, const NV: usize>(data: &[f32], part: &Part<W>) -> C
     for (i, &x) in xs.iter().enumerate() {
         xw[x - lo] = xw[x - lo].add(part.x_weight[i]);
     }
-    let mut lanes = [ZERO; NV];
-    for (k, l) in lanes.iter_mut().enumerate() {
-        *l = W::lanes(&xw, k);
-    }
-    let base = 2 * lo;
+    let acc = window::<W, NV>(
+        data,
+        2 * lo,
+        &part.z_offset[..n],
+        &part.z_weight[..n],
+        &part.y_offset[..n],
+        &part.y_weight[..n],
+    );
+    W::dot(&acc, &xw)
+}
+
+/// `sum_z wz sum_y wy row(base + z + y)` over the given taps, each row `NV` vectors: the
+/// `(z, y)` part of the gridding sum, still split by x lane. The caller checks that every load
+/// is inside `data`.
+#[inline(always)]
+pub fn window<W: Weight, const NV: usize>(
+    data: &[f32],
+    base: usize,
+    z_offset: &[usize],
+    z_weight: &[W],
+    y_offset: &[usize],
+    y_weight: &[W],
+) -> [f32x8; NV] {
     let mut acc = [ZERO; NV];
-    for iz in 0..n {
-        let zb = base + part.z_offset[iz];
+    for (&zo, &wz) in z_offset.iter().zip(z_weight) {
+        let zb = base + zo;
         let mut plane = [ZERO; NV];
-        for iy in 0..n {
-            let at = zb + part.y_offset[iy];
-            let wy = part.y_weight[iy];
+        for (&yo, &wy) in y_offset.iter().zip(y_weight) {
+            let at = zb + yo;
             for (k, p) in plane.iter_mut().enumerate() {
                 *p = W::fma(*p, load(data, at + 8 * k), wy);
             }
         }
-        let wz = part.z_weight[iz];
         for (a, p) in acc.iter_mut().zip(plane) {
             *a = W::fma(*a, p, wz);
         }
     }
-    W::dot(&acc, &lanes)
+    acc
+}
+
+/// [`window`] with the kernel width `N` fixed at compile time (fully unrolled loops, offsets
+/// and weights in registers) and rows of `NV` vectors of type `V`, without bounds checks.
+///
+/// # Safety
+///
+/// `base + max(z_offset[..N]) + max(y_offset[..N]) + V::FLOATS * NV <= data.len()`, and every
+/// offset is non-negative.
+#[inline(always)]
+#[allow(unsafe_code)]
+pub unsafe fn window_n<W: Weight, V: Vector, const N: usize, const NV: usize>(
+    data: &[f32],
+    base: usize,
+    z_offset: &[i32; 8],
+    z_weight: &[W; 8],
+    y_offset: &[i32; 8],
+    y_weight: &[W; 8],
+) -> [V; NV] {
+    let mut acc = [V::zero(); NV];
+    for iz in 0..N {
+        let zb = base + z_offset[iz] as usize;
+        let mut plane = [V::zero(); NV];
+        for iy in 0..N {
+            let at = zb + y_offset[iy] as usize;
+            for (k, p) in plane.iter_mut().enumerate() {
+                // SAFETY: `at + V::FLOATS * (k + 1) <= base + max z offset + max y offset +
+                // V::FLOATS * NV`, which the caller checked is at most `data.len()` (the
+                // contract of this function).
+                let row = unsafe { load_unchecked::<V>(data, at + V::FLOATS * k) };
+                *p = W::fma(*p, row, y_weight[iy]);
+            }
+        }
+        for (a, p) in acc.iter_mut().zip(plane) {
+            *a = W::fma(*a, p, z_weight[iz]);
+        }
+    }
+    acc
+}
+
+/// `V::FLOATS` floats of `data` from `at`, without a bounds check.
+///
+/// # Safety
+///
+/// `at + V::FLOATS <= data.len()`.
+#[inline(always)]
+#[allow(unsafe_code)]
+unsafe fn load_unchecked<V: Vector>(data: &[f32], at: usize) -> V {
+    debug_assert!(at + V::FLOATS <= data.len());
+    // SAFETY: the caller guarantees that the V::FLOATS floats from `at` are inside `data`;
+    // V (f32x8 or f32x16) is plain old data of exactly that many f32 lanes, and the read is
+    // unaligned.
+    unsafe { core::ptr::read_unaligned(data.as_ptr().add(at).cast::<V>()) }
 }
 
 /// The same sum, one complex value at a time.
@@ -280,6 +339,22 @@ pub struct Setup {
     degree: usize,
     /// `coeffs[p][h]`: coefficients of `v^p` for taps `8h .. 8h + 8`.
     coeffs: [[f32x8; 2]; MAX_DEGREE + 1],
+    /// All ones in the lanes of real taps (`t < width`).
+    valid: i32x8,
+    /// Every float offset into the spectrum fits an i32 (the fast path computes them so).
+    fits_i32: bool,
+}
+
+/// Taps 0..8 of the three axes' weights by Horner's rule for degree `D` (unrolled).
+#[inline(always)]
+fn horner3<const D: usize>(c: &[[f32x8; 2]; MAX_DEGREE + 1], v: [f32x8; 3]) -> [f32x8; 3] {
+    let mut w = [c[D][0]; 3];
+    for p in (0..D).rev() {
+        for d in 0..3 {
+            w[d] = w[d].mul_add(v[d], c[p][0]);
+        }
+    }
+    w
 }
 
 /// What [`Setup::point`] returns besides the taps: conjugate the sum (Hermitian flip), and the
@@ -321,6 +396,10 @@ impl Setup {
             tap_vectors: if table.width() <= 8 { 1 } else { 2 },
             degree: table.degree(),
             coeffs,
+            valid: i32x8::new(
+                [0, 1, 2, 3, 4, 5, 6, 7].map(|t| if t < table.width() { -1 } else { 0 }),
+            ),
+            fits_i32: 2 * spectrum.data().len() + 64 < i32::MAX as usize,
         }
     }
 
@@ -347,6 +426,97 @@ impl Setup {
             out[8 * h..8 * h + 8].copy_from_slice(&acc.to_array());
         }
         out
+    }
+
+    /// Offsets (floats), signed weights and the largest offset of the first `N` taps of axis
+    /// `d` (1 or 2) from `start`, eight lanes at once in i32 (the fast path runs only when
+    /// every spectrum offset fits an i32).
+    #[inline(always)]
+    fn taps8(&self, d: usize, start: i64, w: f32x8) -> ([i32; 8], [f32; 8], usize) {
+        let m = self.grid[d] as i32;
+        let j = i32x8::splat(start as i32) + i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
+        let off = (j & i32x8::splat(m - 1)) * i32x8::splat(self.stride[d] as i32);
+        let q = (j + i32x8::splat(m / 2)) >> self.log2[d];
+        let sign = (q & i32x8::splat(if self.negative[d] { 1 } else { 0 })) << 31u32;
+        let w: f32x8 = bytemuck::cast(bytemuck::cast::<f32x8, i32x8>(w) ^ sign);
+        let lanes = (off & self.valid).reduce_max();
+        (off.to_array(), w.to_array(), lanes.max(0) as usize)
+    }
+
+    /// The common case in one pass, or `None`: all `N <= 8` x taps inside the stored half
+    /// (no mirror, no wrap), every load inside `data`. Same value as [`Setup::point`] +
+    /// [`evaluate`], with the width known at compile time and the x weights kept in a register.
+    #[inline(always)]
+    pub fn fast_point<V: Vector, const N: usize>(
+        &self,
+        data: &[f32],
+        k: [f64; 3],
+    ) -> Option<Complex32> {
+        if N > 8 || 2 * N > V::FLOATS || N != self.width || !self.fits_i32 {
+            return None;
+        }
+        let shift = k[0].round();
+        let sign = if self.negative[0] && (shift as i64) % 2 != 0 {
+            -1.0f32
+        } else {
+            1.0
+        };
+        let mut k = [k[0] - shift, k[1], k[2]];
+        let flip = k[0] < 0.0;
+        if flip {
+            k = [-k[0], -k[1], -k[2]];
+        }
+        let half = N as f64 * 0.5;
+        let mut start = [0i64; 3];
+        let mut v = [ZERO; 3];
+        for d in 0..3 {
+            let p = self.grid[d] as f64 * k[d] - half;
+            let j0 = p.ceil();
+            start[d] = j0 as i64;
+            v[d] = f32x8::splat(2.0 * ((j0 - p) as f32) - 1.0);
+        }
+        if start[0] < 0 || start[0] + N as i64 - 1 > self.grid[0] / 2 {
+            return None;
+        }
+        // Horner, the three axes interleaved, unrolled for the plan's degree.
+        let c = &self.coeffs;
+        let [wx, wy, wz] = match self.degree {
+            4 => horner3::<4>(c, v),
+            5 => horner3::<5>(c, v),
+            6 => horner3::<6>(c, v),
+            7 => horner3::<7>(c, v),
+            8 => horner3::<8>(c, v),
+            9 => horner3::<9>(c, v),
+            10 => horner3::<10>(c, v),
+            11 => horner3::<11>(c, v),
+            12 => horner3::<12>(c, v),
+            _ => {
+                let top = c[self.degree][0];
+                let mut w = [top; 3];
+                for p in (0..self.degree).rev() {
+                    for d in 0..3 {
+                        w[d] = w[d].mul_add(v[d], c[p][0]);
+                    }
+                }
+                w
+            }
+        };
+        // y and z taps for t = 0..8 at once: storage row `j & (m - 1)`, period count
+        // `q = (j + m/2) >> log2 m`, and the period sign as the f32 sign bit (odd q, even n).
+        let (yo, yw, ymax) = self.taps8(1, start[1], wy);
+        let (zo, zw, zmax) = self.taps8(2, start[2], wz);
+        let base = 2 * start[0] as usize;
+        if base + ymax + zmax + V::FLOATS > data.len() {
+            return None;
+        }
+        // SAFETY: the check above is window_n's contract (offsets are non-negative: they are
+        // masked row indices times positive strides, and fit i32 because `fits_i32`).
+        #[allow(unsafe_code)]
+        let [acc] = unsafe { window_n::<f32, V, N, 1>(data, base, &zo, &zw, &yo, &yw) };
+        let (l0, l1) = crate::simd::duplicate_lanes(wx);
+        let v = acc.mul(V::from_halves(l0, l1)).reduce_complex();
+        let v = if flip { v.conj() } else { v };
+        Some(v * sign)
     }
 
     /// Taps of y or z for frequencies `mirror * (start + t)`: storage offsets, signed weights.
@@ -435,7 +605,7 @@ impl Setup {
 /// Fills columns `c0..c1` of the slice's rows `0..=Lv` into `out` (row `ib` at
 /// `out[ib * stride + (a - c0)]`), each value times `pu[a] * pv[ib]`.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn fill_block<const NV: usize>(
+pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
     setup: &Setup,
     data: &[f32],
     camera: &fvr_core::Camera,
@@ -465,10 +635,15 @@ pub(crate) fn fill_block<const NV: usize>(
                 su * right[1] + sv * up[1],
                 su * right[2] + sv * up[2],
             ];
-            let fix = setup.point(k, &mut taps);
-            let v = evaluate::<f32, NV>(data, &taps);
-            let v = if fix.flip { v.conj() } else { v };
-            *o = v * fix.sign * (*pa * pb);
+            let v = match setup.fast_point::<V, N>(data, k) {
+                Some(v) => v,
+                None => {
+                    let fix = setup.point(k, &mut taps);
+                    let v = evaluate::<f32, NV>(data, &taps);
+                    (if fix.flip { v.conj() } else { v }) * fix.sign
+                }
+            };
+            *o = v * (*pa * pb);
         }
     }
 }
@@ -495,6 +670,58 @@ mod tests {
         p.x_len = w;
         p.yz_len = w;
         p
+    }
+
+    /// The unchecked loads of `window_n`, up to the very last float of the data, against the
+    /// bounds-checked scalar sum.
+    #[test]
+    #[allow(unsafe_code)]
+    fn unchecked_window_matches_scalar_up_to_the_last_element() {
+        use wide::f32x16;
+        let data: Vec<f32> = (0..600)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.01)
+            .collect();
+        let (zo, yo) = (
+            [0, 100, 200, 300, 400, 0, 0, 0],
+            [0, 20, 40, 60, 80, 0, 0, 0],
+        );
+        let w = [0.5f32, -0.25, 1.0, 0.75, 0.1, 0.0, 0.0, 0.0];
+        let wc = w.map(|x| Complex32::new(x, 0.5 * x));
+        // The farthest row ends exactly at data.len(): 104 + 400 + 80 + 16 = 600.
+        let base = 104;
+        // SAFETY: base + max z + max y + 16 = 600 = data.len() (window_n's contract).
+        let [real] = unsafe { window_n::<f32, f32x16, 5, 1>(&data, base, &zo, &w, &yo, &w) };
+        // SAFETY: as above.
+        let [cplx] =
+            unsafe { window_n::<Complex32, f32x16, 5, 1>(&data, base, &zo, &wc, &yo, &wc) };
+        let mut part = Part::<f32>::empty();
+        let mut partc = Part::<Complex32>::empty();
+        for t in 0..5 {
+            part.y_offset[t] = yo[t] as usize;
+            part.z_offset[t] = zo[t] as usize;
+            part.y_weight[t] = w[t];
+            part.z_weight[t] = w[t];
+            partc.y_offset[t] = yo[t] as usize;
+            partc.z_offset[t] = zo[t] as usize;
+            partc.y_weight[t] = wc[t];
+            partc.z_weight[t] = wc[t];
+        }
+        part.yz_len = 5;
+        partc.yz_len = 5;
+        let (r, c) = (real.to_complex(), cplx.to_complex());
+        for lane in 0..8 {
+            // One x tap of weight 1 at column base/2 + lane picks out that lane.
+            part.x_len = 1;
+            part.x_index[0] = base / 2 + lane;
+            part.x_weight[0] = 1.0;
+            partc.x_len = 1;
+            partc.x_index[0] = base / 2 + lane;
+            partc.x_weight[0] = Complex32::new(1.0, 0.0);
+            let want = accumulate_scalar(&data, &part);
+            let wantc = accumulate_scalar(&data, &partc);
+            assert!((r[lane] - want).norm() < 1e-5, "lane {lane}");
+            assert!((c[lane] - wantc).norm() < 1e-5, "lane {lane}");
+        }
     }
 
     #[test]

@@ -127,14 +127,16 @@ impl VPlan {
         let half = first.m * (first.radix / 2);
         if filled <= half {
             data[filled * v..half * v].fill(ZERO);
-            match first.radix {
-                4 => radix4_half(first, data, scratch, v, fwd),
+            match (first.radix, fwd) {
+                (4, true) => radix4_half::<true>(first, data, scratch, v),
+                (4, false) => radix4_half::<false>(first, data, scratch, v),
                 _ => radix2_half(first, data, scratch, v),
             }
         } else {
             data[filled * v..].fill(ZERO);
-            match first.radix {
-                4 => radix4(first, data, scratch, v, fwd),
+            match (first.radix, fwd) {
+                (4, true) => radix4::<true>(first, data, scratch, v),
+                (4, false) => radix4::<false>(first, data, scratch, v),
                 _ => radix2(first, data, scratch, v),
             }
         }
@@ -145,8 +147,9 @@ impl VPlan {
             } else {
                 (&*data, &mut *scratch)
             };
-            match st.radix {
-                4 => radix4(st, x, y, v, fwd),
+            match (st.radix, fwd) {
+                (4, true) => radix4::<true>(st, x, y, v),
+                (4, false) => radix4::<false>(st, x, y, v),
                 _ => radix2(st, x, y, v),
             }
             in_scratch = !in_scratch;
@@ -158,10 +161,19 @@ impl VPlan {
     }
 }
 
-fn radix4(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize, fwd: bool) {
+/// `-i v` for a forward transform, `+i v` for an inverse one.
+#[inline(always)]
+fn rot<const FWD: bool>(v: f32x8) -> f32x8 {
+    if FWD {
+        mul_neg_i(v)
+    } else {
+        mul_i(v)
+    }
+}
+
+fn radix4<const FWD: bool>(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize) {
     let len = st.s * v;
     let m = st.m;
-    let rot = if fwd { mul_neg_i } else { mul_i };
     for (p, out) in y.chunks_exact_mut(4 * len).enumerate().take(m) {
         let x0 = &x[p * len..][..len];
         let x1 = &x[(p + m) * len..][..len];
@@ -175,7 +187,7 @@ fn radix4(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize, fwd: bool) {
                 let a0 = x0[i] + x2[i];
                 let a1 = x0[i] - x2[i];
                 let a2 = x1[i] + x3[i];
-                let a3 = rot(x1[i] - x3[i]);
+                let a3 = rot::<FWD>(x1[i] - x3[i]);
                 y0[i] = a0 + a2;
                 y1[i] = a1 + a3;
                 y2[i] = a0 - a2;
@@ -190,7 +202,7 @@ fn radix4(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize, fwd: bool) {
                 let a0 = x0[i] + x2[i];
                 let a1 = x0[i] - x2[i];
                 let a2 = x1[i] + x3[i];
-                let a3 = rot(x1[i] - x3[i]);
+                let a3 = rot::<FWD>(x1[i] - x3[i]);
                 y0[i] = a0 + a2;
                 y1[i] = cmul_splat(a1 + a3, w1r, w1i);
                 y2[i] = cmul_splat(a0 - a2, w2r, w2i);
@@ -201,10 +213,9 @@ fn radix4(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize, fwd: bool) {
 }
 
 /// First radix-4 stage (s = 1) when rows from n/2 on are zero: x2 = x3 = 0.
-fn radix4_half(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize, fwd: bool) {
+fn radix4_half<const FWD: bool>(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize) {
     let len = st.s * v;
     let m = st.m;
-    let rot = if fwd { mul_neg_i } else { mul_i };
     for (p, out) in y.chunks_exact_mut(4 * len).enumerate().take(m) {
         let x0 = &x[p * len..][..len];
         let x1 = &x[(p + m) * len..][..len];
@@ -218,7 +229,7 @@ fn radix4_half(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize, fwd: bool) {
         for i in 0..len {
             let a = x0[i];
             let b = x1[i];
-            let rb = rot(b);
+            let rb = rot::<FWD>(b);
             y0[i] = a + b;
             y1[i] = cmul_splat(a + rb, w1r, w1i);
             y2[i] = cmul_splat(a - b, w2r, w2i);
@@ -235,13 +246,16 @@ fn radix2(st: &Stage, x: &[f32x8], y: &mut [f32x8], v: usize) {
         let x1 = &x[(p + m) * len..][..len];
         let (y0, y1) = out.split_at_mut(len);
         let (wr, wi) = st.twiddles[p];
-        for i in 0..len {
-            y0[i] = x0[i] + x1[i];
-            y1[i] = if p == 0 {
-                x0[i] - x1[i]
-            } else {
-                cmul_splat(x0[i] - x1[i], wr, wi)
-            };
+        if p == 0 {
+            for i in 0..len {
+                y0[i] = x0[i] + x1[i];
+                y1[i] = x0[i] - x1[i];
+            }
+        } else {
+            for i in 0..len {
+                y0[i] = x0[i] + x1[i];
+                y1[i] = cmul_splat(x0[i] - x1[i], wr, wi);
+            }
         }
     }
 }

@@ -1,0 +1,60 @@
+//! Quick timing probe (min and median of repeated runs, robust on a shared machine):
+//! `cargo run --release -p fvr-simd --example probe -- N EPS THREADS [REPS]`.
+use fvr_core::phantom::{demo_blobs, sample};
+use fvr_core::{Background, Camera, ImageSize, Plan, PlanRequest, View};
+use std::time::Instant;
+
+fn stats(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(f64::total_cmp);
+    (v[0], v[v.len() / 2])
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(128);
+    let eps: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(3e-4);
+    let threads: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let reps: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(50);
+    let dims = [n, n, n];
+    let mut volume = vec![0.0f32; n * n * n];
+    sample(dims, &demo_blobs(dims), &mut volume).unwrap();
+    let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+    let mut spec = fvr_simd::SpectrumBuf::new(&plan);
+    let mut prep = Vec::new();
+    for _ in 0..3.max(reps / 10) {
+        let t = Instant::now();
+        fvr_simd::prepare_into(&plan, &volume, Background::Value(0.0), threads, &mut spec).unwrap();
+        prep.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let view = View::along([0.31, 0.52, 0.79]);
+    let size = ImageSize {
+        width: n,
+        height: n,
+    };
+    let cam = Camera::new(&view, size, dims).unwrap();
+    let mut r = fvr_simd::Renderer::new(&spec, threads).unwrap();
+    let mut img = vec![0.0f32; n * n];
+    let (mut sl, mut im, mut vw) = (Vec::new(), Vec::new(), Vec::new());
+    r.render(&view, size, &mut img).unwrap();
+    for _ in 0..reps {
+        let t = Instant::now();
+        r.bench_slice(&cam).unwrap();
+        sl.push(t.elapsed().as_secs_f64() * 1e3);
+        r.bench_save();
+        r.bench_restore();
+        let t = Instant::now();
+        r.bench_image(&cam, &mut img).unwrap();
+        im.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        r.render(&view, size, &mut img).unwrap();
+        vw.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let (p0, p1) = stats(prep);
+    let (s0, s1) = stats(sl);
+    let (i0, i1) = stats(im);
+    let (v0, v1) = stats(vw);
+    println!(
+        "n={n} eps={eps:e} w={} deg={} t={threads} slice {}x{}: prepare min {p0:.3} med {p1:.3} | slice min {s0:.3} med {s1:.3} | image min {i0:.3} med {i1:.3} | view min {v0:.3} med {v1:.3} ms",
+        plan.kernel().width, plan.table().degree(), cam.lu, cam.lv
+    );
+}
