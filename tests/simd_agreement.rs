@@ -91,6 +91,17 @@ fn prepare_is_deterministic_and_reuses_storage() {
     assert_eq!(a.data(), b.data(), "1 and 2 threads");
     fvr_simd::prepare_into(&plan, &volume, Background::Value(0.0), 2, &mut b).unwrap();
     assert_eq!(a.data(), b.data(), "repeat into the same storage");
+    // The benchmark's alternative z pass (gather + rustfft) computes the same spectrum.
+    fvr_simd::prepare::prepare_with_engine(
+        &plan,
+        &volume,
+        Background::Value(0.0),
+        2,
+        &mut b,
+        fvr_simd::prepare::StridedEngine::RustFftGather,
+    )
+    .unwrap();
+    assert!(spectrum_diff(b.data(), a.data()) < 1e-6);
 }
 
 /// For each view: the exact image once, then every eps, both prepares, both renderers and

@@ -49,6 +49,21 @@ fn main() {
         r.render(&view, size, &mut img).unwrap();
         vw.push(t.elapsed().as_secs_f64() * 1e3);
     }
+    let blobs = demo_blobs(dims);
+    let mut want = vec![0.0f32; n * n];
+    fvr_core::phantom::closed_form_image(&blobs, &cam, 0.0, &mut want).unwrap();
+    r.render(&view, size, &mut img).unwrap();
+    let num: f64 = img
+        .iter()
+        .zip(&want)
+        .map(|(a, b)| (*a as f64 - *b as f64).powi(2))
+        .sum();
+    let den: f64 = want.iter().map(|b| (*b as f64).powi(2)).sum();
+    println!(
+        "measured error vs closed form {:.2e} (estimate {:.2e})",
+        (num / den).sqrt(),
+        plan.estimate().total()
+    );
     let (p0, p1) = stats(prep);
     let (s0, s1) = stats(sl);
     let (i0, i1) = stats(im);

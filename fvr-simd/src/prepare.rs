@@ -106,6 +106,31 @@ pub fn prepare_into(
     prepare_with(plan, volume, background, &team, out)
 }
 
+/// How the strided z pass runs (for the FFT comparison benchmark; [`prepare`] always uses
+/// [`StridedEngine::Vertical`]).
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StridedEngine {
+    /// The vertical FFT on whole rows ([`crate::vfft`]).
+    Vertical,
+    /// Gather blocks of 8 columns into contiguous lines, rustfft, scatter (FFTW-style).
+    RustFftGather,
+}
+
+/// [`prepare_into`] with a choice of z-pass engine (benchmarks).
+#[doc(hidden)]
+pub fn prepare_with_engine(
+    plan: &Plan,
+    volume: &[f32],
+    background: Background,
+    threads: usize,
+    out: &mut SpectrumBuf,
+    engine: StridedEngine,
+) -> Result<(), Error> {
+    let team = Team::new(threads);
+    prepare_engine(plan, volume, background, &team, out, engine)
+}
+
 /// Everything fixed for one prepare: tables and line plans.
 struct Tables {
     dx: Vec<f32>,
@@ -119,10 +144,52 @@ struct Tables {
     zplan: VPlan,
 }
 
+/// Columns per gathered block of the rustfft z pass.
+const GATHER: usize = 8;
+
+/// The z lines of sheet `jy` by gather / rustfft / scatter, [`GATHER`] columns at a time.
+fn z_lines_gathered(
+    sheets: &mut [&mut [Complex32]],
+    jy: usize,
+    row: usize,
+    nz: usize,
+    fft: &dyn rustfft::Fft<f32>,
+    pz: &[Complex32],
+    s: &mut Scratch,
+) {
+    let mz = sheets.len();
+    let mut jx = 0;
+    while jx < row {
+        let b = GATHER.min(row - jx);
+        let lines = &mut s.lines[..b * mz];
+        for (jz, plane) in sheets.iter().enumerate() {
+            let src = &plane[jy * row + jx..][..b];
+            for (i, v) in src.iter().enumerate() {
+                lines[i * mz + jz] = if jz < nz {
+                    *v
+                } else {
+                    Complex32::new(0.0, 0.0)
+                };
+            }
+        }
+        let need = fft.get_inplace_scratch_len();
+        fft.process_with_scratch(lines, &mut s.fft[..need]);
+        for (jz, plane) in sheets.iter_mut().enumerate() {
+            let dst = &mut plane[jy * row + jx..][..b];
+            for (i, v) in dst.iter_mut().enumerate() {
+                *v = lines[i * mz + jz] * pz[jz];
+            }
+        }
+        jx += b;
+    }
+}
+
 /// Per-thread scratch.
 struct Scratch {
     packed: Vec<Complex32>,
     fft: Vec<Complex32>,
+    /// Gathered lines (rustfft z pass only).
+    lines: Vec<Complex32>,
     a: Vec<f32x8>,
     b: Vec<f32x8>,
 }
@@ -133,6 +200,17 @@ pub(crate) fn prepare_with(
     background: Background,
     team: &Team,
     out: &mut SpectrumBuf,
+) -> Result<(), Error> {
+    prepare_engine(plan, volume, background, team, out, StridedEngine::Vertical)
+}
+
+fn prepare_engine(
+    plan: &Plan,
+    volume: &[f32],
+    background: Background,
+    team: &Team,
+    out: &mut SpectrumBuf,
+    engine: StridedEngine,
 ) -> Result<(), Error> {
     let dims = plan.dims();
     let grid = plan.grid();
@@ -170,10 +248,22 @@ pub(crate) fn prepare_with(
     }
     let threads = team.threads();
     let v = row_vectors(row);
+    let zfft = FftPlanner::new().plan_fft_forward(mz);
     let mut scratch: Vec<Scratch> = (0..threads)
         .map(|_| Scratch {
             packed: vec![Complex32::new(0.0, 0.0); ny * tables.xline.half()],
-            fft: vec![Complex32::new(0.0, 0.0); tables.xline.scratch_len()],
+            fft: vec![
+                Complex32::new(0.0, 0.0);
+                tables
+                    .xline
+                    .scratch_len()
+                    .max(zfft.get_inplace_scratch_len())
+            ],
+            lines: if engine == StridedEngine::RustFftGather {
+                vec![Complex32::new(0.0, 0.0); GATHER * mz]
+            } else {
+                Vec::new()
+            },
             a: vec![f32x8::ZERO; my.max(mz) * v],
             b: vec![f32x8::ZERO; my.max(mz) * v],
         })
@@ -214,6 +304,12 @@ pub(crate) fn prepare_with(
             work.into_iter().zip(scratch.iter_mut()),
             |_, (mut sheets, s)| {
                 let rows = sheets.first().map_or(0, |p| p.len() / row);
+                if engine == StridedEngine::RustFftGather {
+                    for jy in 0..rows {
+                        z_lines_gathered(&mut sheets, jy, row, nz, &*zfft, &t.pz, s);
+                    }
+                    return;
+                }
                 for jy in 0..rows {
                     for (jz, plane) in sheets.iter().enumerate().take(nz) {
                         put_row(&mut s.a[jz * v..][..v], &plane[jy * row..][..row]);

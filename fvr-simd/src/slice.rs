@@ -345,6 +345,59 @@ pub struct Setup {
     fits_i32: bool,
 }
 
+/// A fast-path point after its setup: the window's base, the y/z offsets and signed weights,
+/// the x weights, and the flip and sign to apply. Its existence certifies `window_n`'s
+/// contract for `data` (only [`Setup::fast_setup`] makes one).
+#[derive(Clone, Copy, Debug)]
+pub struct FastTaps {
+    base: usize,
+    yo: [i32; 8],
+    zo: [i32; 8],
+    yw: [f32; 8],
+    zw: [f32; 8],
+    wx: f32x8,
+    flip: bool,
+    sign: f32,
+}
+
+impl Default for FastTaps {
+    fn default() -> FastTaps {
+        FastTaps {
+            base: 0,
+            yo: [0; 8],
+            zo: [0; 8],
+            yw: [0.0; 8],
+            zw: [0.0; 8],
+            wx: ZERO,
+            flip: false,
+            sign: 1.0,
+        }
+    }
+}
+
+/// The load half of [`Setup::fast_point`].
+#[inline(always)]
+pub fn fast_finish<V: Vector, const N: usize>(data: &[f32], p: &FastTaps) -> Complex32 {
+    // SAFETY: `p` came from `Setup::fast_setup::<V, N>` on this `data`, which checked
+    // `base + max y + max z + V::FLOATS <= data.len()`: window_n's contract (offsets are
+    // non-negative, masked row indices times positive strides, and fit i32).
+    #[allow(unsafe_code)]
+    let [acc] = unsafe { window_n::<f32, V, N, 1>(data, p.base, &p.zo, &p.zw, &p.yo, &p.yw) };
+    let (l0, l1) = crate::simd::duplicate_lanes(p.wx);
+    let v = acc.mul(V::from_halves(l0, l1)).reduce_complex();
+    let v = if p.flip { v.conj() } else { v };
+    v * p.sign
+}
+
+/// The integer value of an integral f64 of magnitude below 2^51, by the 1.5 * 2^52 trick
+/// (three instructions, where `as i64` saturates in six). Garbage for other inputs, which the
+/// callers' range checks then reject.
+#[inline(always)]
+fn exact_int(x: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    (x + MAGIC).to_bits() as i64 - MAGIC.to_bits() as i64
+}
+
 /// Taps 0..8 of the three axes' weights by Horner's rule for degree `D` (unrolled).
 #[inline(always)]
 fn horner3<const D: usize>(c: &[[f32x8; 2]; MAX_DEGREE + 1], v: [f32x8; 3]) -> [f32x8; 3] {
@@ -452,31 +505,47 @@ impl Setup {
         data: &[f32],
         k: [f64; 3],
     ) -> Option<Complex32> {
+        let mut p = FastTaps::default();
+        self.fast_setup::<V, N>(data, k, &mut p)
+            .then(|| fast_finish::<V, N>(data, &p))
+    }
+
+    /// The setup half of [`Setup::fast_point`]: everything but the loads.
+    #[inline(always)]
+    pub fn fast_setup<V: Vector, const N: usize>(
+        &self,
+        data: &[f32],
+        k: [f64; 3],
+        out: &mut FastTaps,
+    ) -> bool {
         if N > 8 || 2 * N > V::FLOATS || N != self.width || !self.fits_i32 {
-            return None;
+            return false;
         }
-        let shift = k[0].round();
-        let sign = if self.negative[0] && (shift as i64) % 2 != 0 {
-            -1.0f32
+        // x wrap: shift by round(kx) (0 whenever |kx| < 1/2, the common case).
+        let (k0, sign) = if k[0].abs() < 0.5 {
+            (k[0], 1.0f32)
         } else {
-            1.0
+            let shift = k[0].round();
+            let odd = self.negative[0] && (shift as i64) % 2 != 0;
+            (k[0] - shift, if odd { -1.0 } else { 1.0 })
         };
-        let mut k = [k[0] - shift, k[1], k[2]];
-        let flip = k[0] < 0.0;
-        if flip {
-            k = [-k[0], -k[1], -k[2]];
-        }
+        let flip = k0 < 0.0;
+        let k = if flip {
+            [-k0, -k[1], -k[2]]
+        } else {
+            [k0, k[1], k[2]]
+        };
         let half = N as f64 * 0.5;
         let mut start = [0i64; 3];
         let mut v = [ZERO; 3];
         for d in 0..3 {
             let p = self.grid[d] as f64 * k[d] - half;
             let j0 = p.ceil();
-            start[d] = j0 as i64;
+            start[d] = exact_int(j0);
             v[d] = f32x8::splat(2.0 * ((j0 - p) as f32) - 1.0);
         }
         if start[0] < 0 || start[0] + N as i64 - 1 > self.grid[0] / 2 {
-            return None;
+            return false;
         }
         // Horner, the three axes interleaved, unrolled for the plan's degree.
         let c = &self.coeffs;
@@ -507,16 +576,19 @@ impl Setup {
         let (zo, zw, zmax) = self.taps8(2, start[2], wz);
         let base = 2 * start[0] as usize;
         if base + ymax + zmax + V::FLOATS > data.len() {
-            return None;
+            return false;
         }
-        // SAFETY: the check above is window_n's contract (offsets are non-negative: they are
-        // masked row indices times positive strides, and fit i32 because `fits_i32`).
-        #[allow(unsafe_code)]
-        let [acc] = unsafe { window_n::<f32, V, N, 1>(data, base, &zo, &zw, &yo, &yw) };
-        let (l0, l1) = crate::simd::duplicate_lanes(wx);
-        let v = acc.mul(V::from_halves(l0, l1)).reduce_complex();
-        let v = if flip { v.conj() } else { v };
-        Some(v * sign)
+        *out = FastTaps {
+            base,
+            yo,
+            zo,
+            yw,
+            zw,
+            wx,
+            flip,
+            sign,
+        };
+        true
     }
 
     /// Taps of y or z for frequencies `mirror * (start + t)`: storage offsets, signed weights.
@@ -623,27 +695,46 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
         direct: Part::empty(),
         mirrored: Part::empty(),
     };
+    // Per chunk of a row: first every point's setup (independent iterations, no loads of the
+    // spectrum), then every fast point's w^2 loads and FMAs (addresses already in L1), so the
+    // out-of-order core overlaps points instead of waiting on one point's chain.
+    const CHUNK: usize = 32;
+    let mut fast = [FastTaps::default(); CHUNK];
+    let mut slot = [0usize; CHUNK];
     for ib in 0..=lv {
         let fb = fvr_core::slice::row_frequency(ib, lv);
         let sv = fb as f64 * inv_lv;
         let row = &mut out[ib * stride..][..cols.len()];
         let pb = pv[ib];
-        for ((a, o), pa) in cols.clone().zip(row.iter_mut()).zip(&pu[cols.clone()]) {
-            let su = a as f64 * inv_lu;
-            let k = [
-                su * right[0] + sv * up[0],
-                su * right[1] + sv * up[1],
-                su * right[2] + sv * up[2],
-            ];
-            let v = match setup.fast_point::<V, N>(data, k) {
-                Some(v) => v,
-                None => {
-                    let fix = setup.point(k, &mut taps);
-                    let v = evaluate::<f32, NV>(data, &taps);
-                    (if fix.flip { v.conj() } else { v }) * fix.sign
+        let mut a0 = cols.start;
+        for chunk in row.chunks_mut(CHUNK) {
+            let mut n = 0;
+            for (i, o) in chunk.iter_mut().enumerate() {
+                let a = a0 + i;
+                let su = a as f64 * inv_lu;
+                let k = [
+                    su * right[0] + sv * up[0],
+                    su * right[1] + sv * up[1],
+                    su * right[2] + sv * up[2],
+                ];
+                match setup.fast_setup::<V, N>(data, k, &mut fast[n]) {
+                    true => {
+                        slot[n] = i;
+                        n += 1;
+                    }
+                    false => {
+                        let fix = setup.point(k, &mut taps);
+                        let v = evaluate::<f32, NV>(data, &taps);
+                        let v = (if fix.flip { v.conj() } else { v }) * fix.sign;
+                        *o = v * (pu[a] * pb);
+                    }
                 }
-            };
-            *o = v * (*pa * pb);
+            }
+            for (t, &i) in fast[..n].iter().zip(&slot[..n]) {
+                let v = fast_finish::<V, N>(data, t);
+                chunk[i] = v * (pu[a0 + i] * pb);
+            }
+            a0 += chunk.len();
         }
     }
 }
