@@ -359,3 +359,61 @@ fn bad_input_is_an_error() {
     let exact = exact_image(&good, dims, &cam, 0.0);
     assert!(rel_l2(&img, &exact) < 1e-3);
 }
+
+#[test]
+fn every_kernel_width_matches_core() {
+    // Widths 1 (nearest), 2 (trilinear), 3..=8 (fast paths compiled per width) and 10, 12
+    // (general path only), on even, odd and non-cubic volumes.
+    use fvr_core::{KernelChoice, KernelFamily, KernelShape};
+    for dims in [[20, 16, 24], [15, 21, 9]] {
+        let volume = sample_blobs(dims, &random_blobs(dims, 3, 31));
+        let mut shapes: Vec<(KernelShape, f64)> = vec![
+            (
+                KernelShape {
+                    family: KernelFamily::Nearest,
+                    width: 1,
+                    beta: 0.0,
+                },
+                1.0,
+            ),
+            (
+                KernelShape {
+                    family: KernelFamily::Trilinear,
+                    width: 2,
+                    beta: 0.0,
+                },
+                1.0,
+            ),
+        ];
+        for width in [3, 4, 5, 6, 7, 8, 10, 12] {
+            shapes.push((
+                KernelShape {
+                    family: KernelFamily::ExpSemicircle,
+                    width,
+                    beta: 2.3 * width as f64,
+                },
+                2.0,
+            ));
+        }
+        for (shape, sigma) in shapes {
+            let req = PlanRequest {
+                tolerance: 0.5,
+                sigma,
+                kernel: KernelChoice::Fixed(shape),
+                best_effort: true,
+            };
+            let plan = Plan::new(dims, &req).unwrap();
+            let core = core_spectrum(&plan, &volume, Background::Value(0.0));
+            let simd = fvr_simd::prepare(&plan, &volume, Background::Value(0.0), 2).unwrap();
+            let mut r = fvr_simd::Renderer::new(&simd, 2).unwrap();
+            for view in test_views(2, 3) {
+                let size = covering_size(&view, dims);
+                let want = core_image(&core.spectrum().unwrap(), &view, size);
+                let mut img = vec![0.0f32; size.width * size.height];
+                r.render(&view, size, &mut img).unwrap();
+                let d = rel_l2(&img, &to_f64(&want));
+                assert!(d < 2e-6, "{dims:?} w={} {view:?}: {d:.2e}", shape.width);
+            }
+        }
+    }
+}

@@ -35,6 +35,7 @@ fn main() {
     let mut r = fvr_simd::Renderer::new(&spec, threads).unwrap();
     let mut img = vec![0.0f32; n * n];
     let (mut sl, mut im, mut vw) = (Vec::new(), Vec::new(), Vec::new());
+    let mut crit = Vec::new();
     r.render(&view, size, &mut img).unwrap();
     for _ in 0..reps {
         let t = Instant::now();
@@ -48,6 +49,18 @@ fn main() {
         let t = Instant::now();
         r.render(&view, size, &mut img).unwrap();
         vw.push(t.elapsed().as_secs_f64() * 1e3);
+        let busy = r.bench_busy();
+        let p1 = busy.iter().map(|b| b[0]).fold(0.0, f64::max);
+        let p2 = busy.iter().map(|b| b[1]).fold(0.0, f64::max);
+        crit.push((p1 + p2) * 1e3);
+        if std::env::var("PROBE_SHARES").is_ok() {
+            println!(
+                "shares {:?}",
+                busy.iter()
+                    .map(|b| [b[0] * 1e3, b[1] * 1e3])
+                    .collect::<Vec<_>>()
+            );
+        }
     }
     let blobs = demo_blobs(dims);
     let mut want = vec![0.0f32; n * n];
@@ -64,12 +77,43 @@ fn main() {
         (num / den).sqrt(),
         plan.estimate().total()
     );
+    // fvr-core side by side (one thread), same plan, view and size.
+    let (mut cprep, mut csl, mut cim, mut cvw) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut cspec = vec![num_complex::Complex32::new(0.0, 0.0); plan.spectrum_len()];
+    let mut cscratch = vec![num_complex::Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
+    let core_prep_reps = if n >= 128 { 2 } else { 5 };
+    for _ in 0..core_prep_reps {
+        let t = Instant::now();
+        fvr_core::prepare(&plan, &volume, Background::Value(0.0), &mut cspec, &mut cscratch).unwrap();
+        cprep.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let cs = fvr_core::prepare(&plan, &volume, Background::Value(0.0), &mut cspec, &mut cscratch).unwrap();
+    let mem = plan.memory_for_view(&view, size).unwrap();
+    let mut ws = vec![num_complex::Complex32::new(0.0, 0.0); mem.workspace];
+    let core_reps = (reps / 4).max(3);
+    for _ in 0..core_reps {
+        let t = Instant::now();
+        fvr_core::slice::extract(&cs, &cam, &mut ws).unwrap();
+        csl.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        fvr_core::image::synthesize(&cam, dims, 0.0, &mut ws, &mut img).unwrap();
+        cim.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        fvr_core::render(&cs, &view, size, &mut img, &mut ws).unwrap();
+        cvw.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let (cp, _) = stats(cprep);
+    let (cs0, _) = stats(csl);
+    let (ci0, _) = stats(cim);
+    let (cv0, _) = stats(cvw);
+    println!("core (1 thread) min: prepare {cp:.3} | slice {cs0:.3} | image {ci0:.3} | view {cv0:.3} ms");
     let (p0, p1) = stats(prep);
     let (s0, s1) = stats(sl);
     let (i0, i1) = stats(im);
     let (v0, v1) = stats(vw);
+    let (c0, c1) = stats(crit);
     println!(
-        "n={n} eps={eps:e} w={} deg={} t={threads} slice {}x{}: prepare min {p0:.3} med {p1:.3} | slice min {s0:.3} med {s1:.3} | image min {i0:.3} med {i1:.3} | view min {v0:.3} med {v1:.3} ms",
+        "n={n} eps={eps:e} w={} deg={} t={threads} slice {}x{}: prepare min {p0:.3} med {p1:.3} | slice min {s0:.3} med {s1:.3} | image min {i0:.3} med {i1:.3} | view min {v0:.3} med {v1:.3} | view critical path (largest share per phase) min {c0:.3} med {c1:.3} ms",
         plan.kernel().width, plan.table().degree(), cam.lu, cam.lv
     );
 }

@@ -59,6 +59,8 @@ struct Block {
     scratch: Vec<f32x8>,
     /// A copy of `data` kept by the benchmark hooks.
     saved: Vec<f32x8>,
+    /// Seconds this block's thread spent in the last phase 1.
+    busy: f64,
 }
 
 /// One thread's buffers for the row transforms.
@@ -67,6 +69,8 @@ struct Rows {
     spec: Vec<Complex32>,
     packed: Vec<Complex32>,
     fft: Vec<Complex32>,
+    /// Seconds this thread spent in the last phase 2.
+    busy: f64,
 }
 
 /// Plans and tables for one slice grid Lu x Lv.
@@ -148,6 +152,18 @@ impl<'a> Renderer<'a> {
     #[doc(hidden)]
     pub fn bench_slice(&mut self, camera: &Camera) -> Result<(), Error> {
         self.phase1(camera, true, false)
+    }
+
+    /// Seconds each thread worked in the last view's two phases (`[phase 1, phase 2]` per
+    /// thread): on a shared machine, the largest share per phase plus the fork/join cost is
+    /// what an uncontended run would take.
+    #[doc(hidden)]
+    pub fn bench_busy(&self) -> Vec<[f64; 2]> {
+        self.blocks
+            .iter()
+            .zip(&self.rows)
+            .map(|(b, r)| [b.busy, r.busy])
+            .collect()
     }
 
     /// Saves the slice blocks phase 1 left, for [`Renderer::bench_image`].
@@ -240,6 +256,8 @@ impl<'a> Renderer<'a> {
         let (pu, pv) = (&self.pu[..], &self.pv[..]);
         let nv = setup.vectors();
         self.team.run(self.blocks.iter_mut(), |_, b| {
+            let start = std::time::Instant::now();
+            b.busy = 0.0;
             if b.cols.is_empty() {
                 return;
             }
@@ -267,6 +285,7 @@ impl<'a> Renderer<'a> {
             if columns {
                 plan.run(&mut b.data, &mut b.scratch, b.v, lv);
             }
+            b.busy = start.elapsed().as_secs_f64();
         });
         Ok(())
     }
@@ -299,6 +318,7 @@ impl<'a> Renderer<'a> {
         self.team.run(
             image[..w * h].chunks_mut(per * w).zip(self.rows.iter_mut()),
             |t, (out, bufs)| {
+                let start = std::time::Instant::now();
                 let r0 = t * per;
                 let spec = &mut bufs.spec[..cols];
                 let packed = &mut bufs.packed[..lu / 2];
@@ -325,6 +345,7 @@ impl<'a> Renderer<'a> {
                         }
                     }
                 }
+                bufs.busy = start.elapsed().as_secs_f64();
             },
         );
         Ok(())
