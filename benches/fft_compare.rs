@@ -9,7 +9,8 @@
 //! - `prepare_256`: the 3D prepare, r2c of the zero-padded 256^3 grid of a 128^3 volume,
 //!   pruned; fvr-core (microfft, gather blocks of 8 lines) vs fvr-simd with the z pass on
 //!   rustfft (gather blocks of 8 lines) or on the vertical FFT.
-//! - `threads`: the fork/join cost of a parallel phase, std::thread::scope vs the rayon team.
+//! - `threads`: fork/join of a parallel region, std::thread::scope vs a persistent rayon pool:
+//!   empty, and with two ~0.5 ms halves (do they overlap on a shared machine?).
 //!
 //! `cargo bench --bench fft_compare`.
 
@@ -220,10 +221,22 @@ fn prepare_256(c: &mut Criterion) {
     g.finish();
 }
 
+fn busy(n: u64) -> u64 {
+    let mut x = 1u64;
+    for i in 0..n {
+        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(i);
+    }
+    x
+}
+
 fn threads(c: &mut Criterion) {
     let mut g = c.benchmark_group("threads");
-    let team = fvr_simd::team::Team::new(2);
-    g.bench_function("std_thread_scope_spawn_join", |b| {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    // Empty fork/join: the fixed cost per parallel region.
+    g.bench_function("empty/std_thread_scope", |b| {
         b.iter(|| {
             std::thread::scope(|s| {
                 let h = s.spawn(|| black_box(1));
@@ -232,10 +245,36 @@ fn threads(c: &mut Criterion) {
             })
         })
     });
-    g.bench_function("rayon_team_run_2", |b| {
+    g.bench_function("empty/rayon_in_place_scope", |b| {
         b.iter(|| {
-            team.run(0..2, |i, x| {
-                black_box(i + x);
+            pool.in_place_scope(|s| {
+                s.spawn(|_| {
+                    black_box(1);
+                });
+                black_box(2);
+            })
+        })
+    });
+    // Two halves of ~0.5 ms each: do they overlap (a view's two shares)?
+    let half = 6_000_000;
+    g.bench_function("two_halves/one_thread", |b| {
+        b.iter(|| black_box(busy(half)) ^ black_box(busy(half)))
+    });
+    g.bench_function("two_halves/std_thread_scope", |b| {
+        b.iter(|| {
+            std::thread::scope(|s| {
+                let h = s.spawn(|| busy(half));
+                busy(half) ^ h.join().unwrap_or(0)
+            })
+        })
+    });
+    g.bench_function("two_halves/rayon_in_place_scope", |b| {
+        b.iter(|| {
+            pool.in_place_scope(|s| {
+                s.spawn(|_| {
+                    black_box(busy(half));
+                });
+                black_box(busy(half));
             })
         })
     });

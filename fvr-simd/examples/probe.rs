@@ -84,10 +84,24 @@ fn main() {
     let core_prep_reps = if n >= 128 { 2 } else { 5 };
     for _ in 0..core_prep_reps {
         let t = Instant::now();
-        fvr_core::prepare(&plan, &volume, Background::Value(0.0), &mut cspec, &mut cscratch).unwrap();
+        fvr_core::prepare(
+            &plan,
+            &volume,
+            Background::Value(0.0),
+            &mut cspec,
+            &mut cscratch,
+        )
+        .unwrap();
         cprep.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    let cs = fvr_core::prepare(&plan, &volume, Background::Value(0.0), &mut cspec, &mut cscratch).unwrap();
+    let cs = fvr_core::prepare(
+        &plan,
+        &volume,
+        Background::Value(0.0),
+        &mut cspec,
+        &mut cscratch,
+    )
+    .unwrap();
     let mem = plan.memory_for_view(&view, size).unwrap();
     let mut ws = vec![num_complex::Complex32::new(0.0, 0.0); mem.workspace];
     let core_reps = (reps / 4).max(3);
@@ -106,7 +120,9 @@ fn main() {
     let (cs0, _) = stats(csl);
     let (ci0, _) = stats(cim);
     let (cv0, _) = stats(cvw);
-    println!("core (1 thread) min: prepare {cp:.3} | slice {cs0:.3} | image {ci0:.3} | view {cv0:.3} ms");
+    println!(
+        "core (1 thread) min: prepare {cp:.3} | slice {cs0:.3} | image {ci0:.3} | view {cv0:.3} ms"
+    );
     let (p0, p1) = stats(prep);
     let (s0, s1) = stats(sl);
     let (i0, i1) = stats(im);

@@ -1,79 +1,59 @@
-//! The worker team: the calling thread plus a persistent rayon pool of `threads - 1` workers.
+//! The worker team: the calling thread plus `threads - 1` scoped threads per parallel region.
 //!
-//! A view takes about a millisecond, in two parallel phases. Spawning an OS thread per phase
-//! costs tens of microseconds (measured in `benches/fft_compare.rs`, group `threads`); waking a
-//! parked pool worker costs a few. The calling thread always takes the first share of the work,
-//! so one thread means no pool and no synchronisation at all. Shares are fixed by index, never
-//! stolen or rebalanced, so which thread computes an output element is a pure function of the
-//! thread count (and no output element depends on it anyway: results are bitwise independent
-//! of the schedule).
+//! Each region (a prepare pass, or one whole view: its two phases are joined by a barrier
+//! inside one region) spawns its helper threads with `std::thread::scope`, which lets them borrow
+//! the spectrum, the blocks and the image safely. The calling thread always takes the first
+//! share, so one thread means no spawn and no synchronisation at all. Shares are fixed by
+//! index, never stolen or rebalanced, and no output element depends on which thread computed it:
+//! results are bitwise independent of the schedule and of the thread count.
+//!
+//! Why not a persistent pool: a rayon pool was measured first (`benches/fft_compare.rs`, group
+//! `threads`: 7.6 µs per fork/join against 26.6 µs to spawn a scoped thread), but on this
+//! 2-core machine shared with other sessions its parked worker, once woken, waited behind the
+//! waking thread for about a millisecond and the two shares of a view ran one after the other
+//! (`examples/teamtest.rs`; two-thread views took as long as one-thread views). A freshly
+//! spawned thread is placed on the idler core at once; at one spawn per view (the barrier
+//! replaces the second fork/join) its cost is ~2-3% of a 1 ms view.
 
 /// A fixed team of threads.
 pub struct Team {
     threads: usize,
-    pool: Option<rayon::ThreadPool>,
 }
 
 impl Team {
-    /// A team of `threads` (0: one per available core). If the pool cannot be built the team
-    /// runs everything on the calling thread.
+    /// A team of `threads` (0: one per available core).
     pub fn new(threads: usize) -> Team {
         let threads = if threads == 0 {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         } else {
             threads
         };
-        if threads == 1 {
-            return Team {
-                threads: 1,
-                pool: None,
-            };
-        }
-        match rayon::ThreadPoolBuilder::new()
-            .num_threads(threads - 1)
-            .thread_name(|i| format!("fvr-simd-{i}"))
-            .build()
-        {
-            Ok(pool) => Team {
-                threads,
-                pool: Some(pool),
-            },
-            Err(_) => Team {
-                threads: 1,
-                pool: None,
-            },
-        }
+        Team { threads }
     }
 
-    /// Threads in the team (shares of work per parallel phase).
+    /// Threads in the team (shares of work per parallel region).
     pub fn threads(&self) -> usize {
         self.threads
     }
 
     /// Runs `f(i, item)` for every item (at most [`Team::threads`] of them), item 0 on the
-    /// calling thread and the others on the pool, and returns when all are done.
+    /// calling thread and the others on scoped threads, and returns when all are done.
     pub fn run<T: Send>(&self, items: impl IntoIterator<Item = T>, f: impl Fn(usize, T) + Sync) {
-        match &self.pool {
-            None => {
-                for (i, item) in items.into_iter().enumerate() {
-                    f(i, item);
-                }
-            }
-            Some(pool) => pool.in_place_scope(|s| {
-                let f = &f;
-                let mut first = None;
-                for (i, item) in items.into_iter().enumerate() {
-                    if i == 0 {
-                        first = Some(item);
-                    } else {
-                        s.spawn(move |_| f(i, item));
-                    }
-                }
-                if let Some(item) = first {
-                    f(0, item);
-                }
-            }),
+        let mut items = items.into_iter().enumerate();
+        if self.threads == 1 {
+            items.for_each(|(i, item)| f(i, item));
+            return;
         }
+        std::thread::scope(|s| {
+            let f = &f;
+            let first = items.next();
+            for (i, item) in items {
+                s.spawn(move || f(i, item));
+            }
+            if let Some((i, item)) = first {
+                f(i, item);
+            }
+        });
     }
 }
 
