@@ -259,8 +259,29 @@ impl Plan {
                     axis_tables[d] =
                         match (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
                             Some(same) => axis_tables[same],
-                            None => AxisSystem::new(shape.width, dims[d], grid[d], &deapod)?
-                                .real_table(table.degree(), fit_target),
+                            None => {
+                                // Least squares wins by about ten times wherever an axis has more
+                                // samples than taps; on tiny axes (a handful of samples) the kernel's
+                                // own weights can be better, so keep whichever measures better.
+                                let ls = AxisSystem::new(shape.width, dims[d], grid[d], &deapod)?
+                                    .real_table(table.degree(), fit_target);
+                                let error = |t: &KernelTable| {
+                                    axis_error_of(
+                                        t.width(),
+                                        |tap, u| Complex64::new(t.value(tap, u), 0.0),
+                                        &deapod,
+                                        dims[d],
+                                        grid[d],
+                                        |_| 1.0,
+                                    )
+                                    .worst()
+                                };
+                                if error(&ls) <= error(&table) {
+                                    ls
+                                } else {
+                                    table
+                                }
+                            }
                         };
                 }
             }
@@ -315,7 +336,15 @@ impl Plan {
             // base width whose worst cued view (along an axis, or the diagonal) is cheapest.
             let mut best: Option<(usize, Plan)> = None;
             let base = plan.shape;
-            for width in base.width..=(base.width + 3).min(MAX_WIDTH) {
+            for width in base.width..=MAX_WIDTH {
+                // A wider base costs at least width^3 taps per cued view: stop once that is no
+                // cheaper than the best found.
+                if best
+                    .as_ref()
+                    .is_some_and(|(c, _)| width * width * width >= *c)
+                {
+                    break;
+                }
                 let trial = if width == base.width {
                     plan
                 } else {

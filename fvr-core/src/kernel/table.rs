@@ -116,15 +116,6 @@ impl KernelTable {
         Ok(worst)
     }
 
-    /// Coefficient of `v^p` for tap `t` (0 outside the table).
-    pub fn coefficient(&self, p: usize, t: usize) -> f32 {
-        if p <= self.degree && t < self.width {
-            self.coeffs[p][t]
-        } else {
-            0.0
-        }
-    }
-
     /// Taps per axis.
     pub fn width(&self) -> usize {
         self.width
@@ -133,6 +124,12 @@ impl KernelTable {
     /// Polynomial degree per tap.
     pub fn degree(&self) -> usize {
         self.degree
+    }
+
+    /// The coefficients: `coeffs()[p][t]` multiplies `v^p` for tap `t` (zero for `t >= width`),
+    /// `v = 2u - 1`. For SIMD evaluators that run the same Horner loop as [`Self::weights`].
+    pub fn coeffs(&self) -> &[[f32; MAX_WIDTH]; MAX_DEGREE + 1] {
+        &self.coeffs
     }
 
     /// The weights of all taps for offset `u` in [0, 1], in f32 (the slice loop's evaluation).

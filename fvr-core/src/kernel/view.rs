@@ -175,9 +175,9 @@ impl ComplexTable {
     pub fn scaled(real: &KernelTable, factor: Complex64) -> ComplexTable {
         let mut coeffs = [[ZERO; MAX_WIDTH]; MAX_DEGREE + 1];
         let f = Complex32::new(factor.re as f32, factor.im as f32);
-        for (p, row) in coeffs.iter_mut().enumerate().take(real.degree() + 1) {
-            for (t, c) in row.iter_mut().enumerate().take(real.width()) {
-                *c = f * real.coefficient(p, t);
+        for (row, src) in coeffs.iter_mut().zip(real.coeffs()).take(real.degree() + 1) {
+            for (c, v) in row.iter_mut().zip(src).take(real.width()) {
+                *c = f * *v;
             }
         }
         ComplexTable {

@@ -1,0 +1,868 @@
+//! Stage 2, slice extraction, vectorised: the gridding sum of `fvr_core::slice` at every slice
+//! point, with fvr-core's exact semantics (f64 frequencies, x wrap with its period sign, the
+//! Hermitian flip to `kx >= 0`, direct and mirrored x taps, per-axis period signs).
+//!
+//! Per point the work splits in two, kept apart as in FINUFFT's spreadinterp:
+//!
+//! - **setup** ([`Setup::point`]): the frequency, the three axes' tap starts and offsets, and
+//!   the per-tap weights, one Horner loop over `f32x8` vectors of taps per axis (all `w` taps
+//!   of an axis at once, from the plan's own [`fvr_core::kernel::table::KernelTable`]);
+//!   the taps are described by a [`PointTaps`], generic over the weight type;
+//! - **accumulation** ([`accumulate`]): the `w^3` sum on the Hermitian half. The `w` x taps of a
+//!   point are contiguous in storage (or, mirrored, a contiguous run read backwards), so each
+//!   `(z, y)` tap pair is `NV = ceil(w / 4)` unaligned `f32x8` loads of interleaved complex
+//!   values, weighted by the y weight into a per-plane sum, which is weighted by the z weight;
+//!   one final dot product with the x weights placed in lanes gives the value.
+//!
+//! The accumulation is generic over [`Weight`]: real `f32` weights now; `Complex32` weights
+//! (the complex-shifted kernel of exponential depth cueing) already run through the same loop
+//! and are tested against a scalar reference, so a complex-weight slicer only needs a setup
+//! that produces `PointTaps<Complex32>`.
+//!
+//! Points whose x taps do not fit one window of `4 NV` lanes, or whose loads would run past the
+//! end of the spectrum, take a scalar path over the same `PointTaps` (same sums, same order).
+
+use crate::simd::{load, Vector, ZERO};
+use fvr_core::kernel::table::{MAX_DEGREE, MAX_WIDTH};
+use fvr_core::Spectrum;
+use num_complex::Complex32;
+use wide::{f32x8, i32x8};
+
+/// Lanes of x weights: up to 16 taps = 4 vectors of 4 complex lanes.
+pub const MAX_VECTORS: usize = MAX_WIDTH / 4;
+
+/// A per-axis tap weight: real now, complex for depth cueing. The vector methods are generic
+/// over the [`Vector`] width, so the same accumulation runs on `f32x8` and `f32x16`.
+pub trait Weight: Copy + Default + Send + Sync + 'static {
+    /// `acc + row * w`, every complex lane of `row` times the weight.
+    fn fma<V: Vector>(acc: V, row: V, w: Self) -> V;
+    /// The weight times a period sign (+-1).
+    fn signed(self, s: f32) -> Self;
+    /// The complex conjugate (identity for real weights).
+    fn conj(self) -> Self;
+    /// `a + b`.
+    fn add(self, b: Self) -> Self;
+    /// `z * w`.
+    fn apply(self, z: Complex32) -> Complex32;
+    /// `sum_t line[t] * w[t]` over the complex lanes `t` of the vectors of `line`, where
+    /// `w[t]` is the weight of lane t.
+    fn dot<V: Vector>(line: &[V], w: &[Self; MAX_WIDTH]) -> Complex32;
+}
+
+impl Weight for f32 {
+    #[inline(always)]
+    fn fma<V: Vector>(acc: V, row: V, w: f32) -> V {
+        row.mul_add(V::splat(w), acc)
+    }
+    #[inline(always)]
+    fn signed(self, s: f32) -> f32 {
+        self * s
+    }
+    #[inline(always)]
+    fn conj(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn add(self, b: f32) -> f32 {
+        self + b
+    }
+    #[inline(always)]
+    fn apply(self, z: Complex32) -> Complex32 {
+        z * self
+    }
+    #[inline(always)]
+    fn dot<V: Vector>(line: &[V], w: &[f32; MAX_WIDTH]) -> Complex32 {
+        let per = V::FLOATS / 2;
+        let mut s = V::zero();
+        for (k, l) in line.iter().enumerate() {
+            let b = k * per;
+            let lo = dup_real(w, b);
+            let hi = if per > 4 { dup_real(w, b + 4) } else { ZERO };
+            s = l.mul_add(V::from_halves(lo, hi), s);
+        }
+        s.reduce_complex()
+    }
+}
+
+/// `[w[b], w[b], w[b+1], w[b+1], .., w[b+3], w[b+3]]` (zeros past the end).
+#[inline(always)]
+fn dup_real(w: &[f32; MAX_WIDTH], b: usize) -> f32x8 {
+    let g = |i: usize| w.get(b + i).copied().unwrap_or(0.0);
+    f32x8::new([g(0), g(0), g(1), g(1), g(2), g(2), g(3), g(3)])
+}
+
+impl Weight for Complex32 {
+    #[inline(always)]
+    fn fma<V: Vector>(acc: V, row: V, w: Complex32) -> V {
+        // row * w = row * re + swap(row) * [-im, im, ...]
+        row.swap_pairs()
+            .mul_add(V::alternate(w.im), row.mul_add(V::splat(w.re), acc))
+    }
+    #[inline(always)]
+    fn signed(self, s: f32) -> Complex32 {
+        self * s
+    }
+    #[inline(always)]
+    fn conj(self) -> Complex32 {
+        Complex32::conj(&self)
+    }
+    #[inline(always)]
+    fn add(self, b: Complex32) -> Complex32 {
+        self + b
+    }
+    #[inline(always)]
+    fn apply(self, z: Complex32) -> Complex32 {
+        z * self
+    }
+    #[inline(always)]
+    fn dot<V: Vector>(line: &[V], w: &[Complex32; MAX_WIDTH]) -> Complex32 {
+        let per = V::FLOATS / 2;
+        let mut s = Complex32::new(0.0, 0.0);
+        for (k, l) in line.iter().enumerate() {
+            for (i, z) in l.to_complex().iter().enumerate().take(per) {
+                if let Some(wt) = w.get(k * per + i) {
+                    s += z * wt;
+                }
+            }
+        }
+        s
+    }
+}
+
+/// The taps of one part of a point's sum (direct, or mirrored through the origin).
+#[derive(Clone, Copy, Debug)]
+pub struct Part<W> {
+    /// x taps: storage column and signed weight.
+    pub x_index: [usize; MAX_WIDTH],
+    /// x weights.
+    pub x_weight: [W; MAX_WIDTH],
+    /// Number of x taps.
+    pub x_len: usize,
+    /// y taps: float offset of the storage row (`2 * row * r`) and signed weight.
+    pub y_offset: [usize; MAX_WIDTH],
+    /// y weights.
+    pub y_weight: [W; MAX_WIDTH],
+    /// z taps: float offset of the storage plane and signed weight.
+    pub z_offset: [usize; MAX_WIDTH],
+    /// z weights.
+    pub z_weight: [W; MAX_WIDTH],
+    /// Number of y and z taps (the kernel width).
+    pub yz_len: usize,
+}
+
+impl<W: Weight> Part<W> {
+    /// No taps.
+    pub fn empty() -> Part<W> {
+        Part {
+            x_index: [0; MAX_WIDTH],
+            x_weight: [W::default(); MAX_WIDTH],
+            x_len: 0,
+            y_offset: [0; MAX_WIDTH],
+            y_weight: [W::default(); MAX_WIDTH],
+            z_offset: [0; MAX_WIDTH],
+            z_weight: [W::default(); MAX_WIDTH],
+            yz_len: 0,
+        }
+    }
+}
+
+/// Everything the accumulation needs for one point: `value = direct + conj(mirrored)`.
+#[derive(Clone, Copy, Debug)]
+pub struct PointTaps<W> {
+    /// Taps read as stored.
+    pub direct: Part<W>,
+    /// Taps whose frequency lies outside the stored half: read at `-j` (weights already
+    /// conjugated), the part's sum is conjugated.
+    pub mirrored: Part<W>,
+}
+
+/// The `w^3` sum of one part: SIMD when its x taps fit `4 NV` lanes from their lowest column
+/// and every load is inside `data`, scalar otherwise. `data` is the spectrum as f32 lanes.
+#[inline(always)]
+pub fn accumulate<W: Weight, const NV: usize>(data: &[f32], part: &Part<W>) -> Complex32 {
+    if part.x_len == 0 {
+        return Complex32::new(0.0, 0.0);
+    }
+    let xs = &part.x_index[..part.x_len];
+    let lo = xs.iter().copied().min().unwrap_or(0);
+    let hi = xs.iter().copied().max().unwrap_or(0);
+    let n = part.yz_len;
+    let zmax = part.z_offset[..n].iter().copied().max().unwrap_or(0);
+    let ymax = part.y_offset[..n].iter().copied().max().unwrap_or(0);
+    if hi - lo >= 4 * NV || zmax + ymax + 2 * lo + 8 * NV > data.len() {
+        return accumulate_scalar(data, part);
+    }
+    let mut xw = [W::default(); MAX_WIDTH];
+    for (i, &x) in xs.iter().enumerate() {
+        xw[x - lo] = xw[x - lo].add(part.x_weight[i]);
+    }
+    let acc = window::<W, NV>(
+        data,
+        2 * lo,
+        &part.z_offset[..n],
+        &part.z_weight[..n],
+        &part.y_offset[..n],
+        &part.y_weight[..n],
+    );
+    W::dot(&acc, &xw)
+}
+
+/// `sum_z wz sum_y wy row(base + z + y)` over the given taps, each row `NV` vectors: the
+/// `(z, y)` part of the gridding sum, still split by x lane. The caller checks that every load
+/// is inside `data`.
+#[inline(always)]
+pub fn window<W: Weight, const NV: usize>(
+    data: &[f32],
+    base: usize,
+    z_offset: &[usize],
+    z_weight: &[W],
+    y_offset: &[usize],
+    y_weight: &[W],
+) -> [f32x8; NV] {
+    let mut acc = [ZERO; NV];
+    for (&zo, &wz) in z_offset.iter().zip(z_weight) {
+        let zb = base + zo;
+        let mut plane = [ZERO; NV];
+        for (&yo, &wy) in y_offset.iter().zip(y_weight) {
+            let at = zb + yo;
+            for (k, p) in plane.iter_mut().enumerate() {
+                *p = W::fma(*p, load(data, at + 8 * k), wy);
+            }
+        }
+        for (a, p) in acc.iter_mut().zip(plane) {
+            *a = W::fma(*a, p, wz);
+        }
+    }
+    acc
+}
+
+/// [`window`] with the kernel width `N` fixed at compile time (fully unrolled loops, offsets
+/// and weights in registers) and rows of `NV` vectors of type `V`, without bounds checks.
+///
+/// # Safety
+///
+/// `base + max(z_offset[..N]) + max(y_offset[..N]) + V::FLOATS * NV <= data.len()`, and every
+/// offset is non-negative.
+#[inline(always)]
+#[allow(unsafe_code)]
+pub unsafe fn window_n<W: Weight, V: Vector, const N: usize, const NV: usize>(
+    data: &[f32],
+    base: usize,
+    z_offset: &[i32; 8],
+    z_weight: &[W; 8],
+    y_offset: &[i32; 8],
+    y_weight: &[W; 8],
+) -> [V; NV] {
+    let mut acc = [V::zero(); NV];
+    for iz in 0..N {
+        let zb = base + z_offset[iz] as usize;
+        let mut plane = [V::zero(); NV];
+        for iy in 0..N {
+            let at = zb + y_offset[iy] as usize;
+            for (k, p) in plane.iter_mut().enumerate() {
+                // SAFETY: `at + V::FLOATS * (k + 1) <= base + max z offset + max y offset +
+                // V::FLOATS * NV`, which the caller checked is at most `data.len()` (the
+                // contract of this function).
+                let row = unsafe { load_unchecked::<V>(data, at + V::FLOATS * k) };
+                *p = W::fma(*p, row, y_weight[iy]);
+            }
+        }
+        for (a, p) in acc.iter_mut().zip(plane) {
+            *a = W::fma(*a, p, z_weight[iz]);
+        }
+    }
+    acc
+}
+
+/// `V::FLOATS` floats of `data` from `at`, without a bounds check.
+///
+/// # Safety
+///
+/// `at + V::FLOATS <= data.len()`.
+#[inline(always)]
+#[allow(unsafe_code)]
+unsafe fn load_unchecked<V: Vector>(data: &[f32], at: usize) -> V {
+    debug_assert!(at + V::FLOATS <= data.len());
+    // SAFETY: the caller guarantees that the V::FLOATS floats from `at` are inside `data`;
+    // V (f32x8 or f32x16) is plain old data of exactly that many f32 lanes, and the read is
+    // unaligned.
+    unsafe { core::ptr::read_unaligned(data.as_ptr().add(at).cast::<V>()) }
+}
+
+/// The same sum, one complex value at a time.
+pub fn accumulate_scalar<W: Weight>(data: &[f32], part: &Part<W>) -> Complex32 {
+    let at = |off: usize| {
+        Complex32::new(
+            data.get(off).copied().unwrap_or(0.0),
+            data.get(off + 1).copied().unwrap_or(0.0),
+        )
+    };
+    let mut acc = Complex32::new(0.0, 0.0);
+    for iz in 0..part.yz_len {
+        let mut plane = Complex32::new(0.0, 0.0);
+        for iy in 0..part.yz_len {
+            let base = part.z_offset[iz] + part.y_offset[iy];
+            let mut line = Complex32::new(0.0, 0.0);
+            for ix in 0..part.x_len {
+                line += part.x_weight[ix].apply(at(base + 2 * part.x_index[ix]));
+            }
+            plane += part.y_weight[iy].apply(line);
+        }
+        acc += part.z_weight[iz].apply(plane);
+    }
+    acc
+}
+
+/// The value of one point from its taps.
+#[inline(always)]
+pub fn evaluate<W: Weight, const NV: usize>(data: &[f32], taps: &PointTaps<W>) -> Complex32 {
+    let d = accumulate::<W, NV>(data, &taps.direct);
+    if taps.mirrored.x_len == 0 {
+        d
+    } else {
+        d + accumulate::<W, NV>(data, &taps.mirrored).conj()
+    }
+}
+
+/// The per-spectrum constants of the real-weight setup.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    grid: [i64; 3],
+    log2: [u32; 3],
+    /// Period sign is -1 (even n) per axis.
+    negative: [bool; 3],
+    /// Float offsets per storage row index along y and z.
+    stride: [usize; 3],
+    width: usize,
+    /// Vectors of taps per axis for the Horner loop (1 for w <= 8, else 2).
+    tap_vectors: usize,
+    degree: usize,
+    /// `coeffs[d][p][h]`: coefficients of `v^p` for taps `8h .. 8h + 8` of axis d (the plan's
+    /// per-axis least-squares weights; a lower-degree axis is padded with zero coefficients).
+    coeffs: [[[f32x8; 2]; MAX_DEGREE + 1]; 3],
+    /// All ones in the lanes of real taps (`t < width`).
+    valid: i32x8,
+    /// Every float offset into the spectrum fits an i32 (the fast path computes them so).
+    fits_i32: bool,
+}
+
+/// A fast-path point after its setup: the window's base, the y/z offsets and signed weights,
+/// the x weights, and the flip and sign to apply. Its existence certifies `window_n`'s
+/// contract for `data` (only [`Setup::fast_setup`] makes one).
+#[derive(Clone, Copy, Debug)]
+pub struct FastTaps {
+    base: usize,
+    yo: [i32; 8],
+    zo: [i32; 8],
+    yw: [f32; 8],
+    zw: [f32; 8],
+    wx: f32x8,
+    flip: bool,
+    sign: f32,
+}
+
+impl Default for FastTaps {
+    fn default() -> FastTaps {
+        FastTaps {
+            base: 0,
+            yo: [0; 8],
+            zo: [0; 8],
+            yw: [0.0; 8],
+            zw: [0.0; 8],
+            wx: ZERO,
+            flip: false,
+            sign: 1.0,
+        }
+    }
+}
+
+/// The load half of [`Setup::fast_point`].
+#[inline(always)]
+pub fn fast_finish<V: Vector, const N: usize>(data: &[f32], p: &FastTaps) -> Complex32 {
+    // SAFETY: `p` came from `Setup::fast_setup::<V, N>` on this `data`, which checked
+    // `base + max y + max z + V::FLOATS <= data.len()`: window_n's contract (offsets are
+    // non-negative, masked row indices times positive strides, and fit i32).
+    #[allow(unsafe_code)]
+    let [acc] = unsafe { window_n::<f32, V, N, 1>(data, p.base, &p.zo, &p.zw, &p.yo, &p.yw) };
+    let (l0, l1) = crate::simd::duplicate_lanes(p.wx);
+    let v = acc.mul(V::from_halves(l0, l1)).reduce_complex();
+    let v = if p.flip { v.conj() } else { v };
+    v * p.sign
+}
+
+/// The integer value of an integral f64 of magnitude below 2^51, by the 1.5 * 2^52 trick
+/// (three instructions, where `as i64` saturates in six). Garbage for other inputs, which the
+/// callers' range checks then reject.
+#[inline(always)]
+fn exact_int(x: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    (x + MAGIC).to_bits() as i64 - MAGIC.to_bits() as i64
+}
+
+/// Taps 0..8 of the three axes' weights by Horner's rule for degree `D` (unrolled).
+#[inline(always)]
+fn horner3<const D: usize>(c: &[[[f32x8; 2]; MAX_DEGREE + 1]; 3], v: [f32x8; 3]) -> [f32x8; 3] {
+    let mut w = [c[0][D][0], c[1][D][0], c[2][D][0]];
+    for p in (0..D).rev() {
+        for d in 0..3 {
+            w[d] = w[d].mul_add(v[d], c[d][p][0]);
+        }
+    }
+    w
+}
+
+/// What [`Setup::point`] returns besides the taps: conjugate the sum (Hermitian flip), and the
+/// x period sign.
+#[derive(Clone, Copy, Debug)]
+pub struct PointFix {
+    /// Conjugate the value.
+    pub flip: bool,
+    /// Multiply by this sign.
+    pub sign: f32,
+}
+
+impl Setup {
+    /// Constants for `spectrum`.
+    pub fn new(spectrum: &Spectrum) -> Setup {
+        let plan = spectrum.plan();
+        let g = plan.grid();
+        let tables = plan.axis_tables();
+        let table = tables[0];
+        let degree = tables.iter().map(|t| t.degree()).max().unwrap_or(0);
+        let row = spectrum.row_len();
+        let mut coeffs = [[[ZERO; 2]; MAX_DEGREE + 1]; 3];
+        for (d, t) in tables.iter().enumerate() {
+            for (p, c) in t.coeffs().iter().enumerate().take(t.degree() + 1) {
+                for (h, v) in coeffs[d][p].iter_mut().enumerate() {
+                    let mut a = [0.0f32; 8];
+                    a.copy_from_slice(&c[8 * h..8 * h + 8]);
+                    *v = f32x8::new(a);
+                }
+            }
+        }
+        let signs = spectrum.period_signs();
+        Setup {
+            grid: [g[0] as i64, g[1] as i64, g[2] as i64],
+            log2: [
+                g[0].trailing_zeros(),
+                g[1].trailing_zeros(),
+                g[2].trailing_zeros(),
+            ],
+            negative: [signs[0] < 0.0, signs[1] < 0.0, signs[2] < 0.0],
+            stride: [2, 2 * row, 2 * row * g[1]],
+            width: table.width(),
+            tap_vectors: if table.width() <= 8 { 1 } else { 2 },
+            degree,
+            coeffs,
+            valid: i32x8::new(
+                [0, 1, 2, 3, 4, 5, 6, 7].map(|t| if t < table.width() { -1 } else { 0 }),
+            ),
+            fits_i32: 2 * spectrum.data().len() + 64 < i32::MAX as usize,
+        }
+    }
+
+    /// Kernel width.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// `f32x8` vectors an x window needs (`ceil(w / 4)`).
+    pub fn vectors(&self) -> usize {
+        self.width.div_ceil(4)
+    }
+
+    /// All tap weights of one axis at offset `u` (Horner in `v = 2u - 1`, vectors of taps).
+    #[inline(always)]
+    fn weights(&self, d: usize, u: f32) -> [f32; MAX_WIDTH] {
+        let v = f32x8::splat(2.0 * u - 1.0);
+        let mut out = [0.0f32; MAX_WIDTH];
+        let c = &self.coeffs[d];
+        for h in 0..self.tap_vectors {
+            let mut acc = c[self.degree][h];
+            for p in (0..self.degree).rev() {
+                acc = acc.mul_add(v, c[p][h]);
+            }
+            out[8 * h..8 * h + 8].copy_from_slice(&acc.to_array());
+        }
+        out
+    }
+
+    /// Offsets (floats), signed weights and the largest offset of the first `N` taps of axis
+    /// `d` (1 or 2) from `start`, eight lanes at once in i32 (the fast path runs only when
+    /// every spectrum offset fits an i32).
+    #[inline(always)]
+    fn taps8(&self, d: usize, start: i64, w: f32x8) -> ([i32; 8], [f32; 8], usize) {
+        let m = self.grid[d] as i32;
+        let j = i32x8::splat(start as i32) + i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
+        let off = (j & i32x8::splat(m - 1)) * i32x8::splat(self.stride[d] as i32);
+        let q = (j + i32x8::splat(m / 2)) >> self.log2[d];
+        let sign = (q & i32x8::splat(if self.negative[d] { 1 } else { 0 })) << 31u32;
+        let w: f32x8 = bytemuck::cast(bytemuck::cast::<f32x8, i32x8>(w) ^ sign);
+        let lanes = (off & self.valid).reduce_max();
+        (off.to_array(), w.to_array(), lanes.max(0) as usize)
+    }
+
+    /// The common case in one pass, or `None`: all `N <= 8` x taps inside the stored half
+    /// (no mirror, no wrap), every load inside `data`. Same value as [`Setup::point`] +
+    /// [`evaluate`], with the width known at compile time and the x weights kept in a register.
+    #[inline(always)]
+    pub fn fast_point<V: Vector, const N: usize>(
+        &self,
+        data: &[f32],
+        k: [f64; 3],
+    ) -> Option<Complex32> {
+        let mut p = FastTaps::default();
+        self.fast_setup::<V, N>(data, k, &mut p)
+            .then(|| fast_finish::<V, N>(data, &p))
+    }
+
+    /// The setup half of [`Setup::fast_point`]: everything but the loads.
+    #[inline(always)]
+    pub fn fast_setup<V: Vector, const N: usize>(
+        &self,
+        data: &[f32],
+        k: [f64; 3],
+        out: &mut FastTaps,
+    ) -> bool {
+        if N > 8 || 2 * N > V::FLOATS || N != self.width || !self.fits_i32 {
+            return false;
+        }
+        // x wrap: shift by round(kx) (0 whenever |kx| < 1/2, the common case).
+        let (k0, sign) = if k[0].abs() < 0.5 {
+            (k[0], 1.0f32)
+        } else {
+            let shift = k[0].round();
+            let odd = self.negative[0] && (shift as i64) % 2 != 0;
+            (k[0] - shift, if odd { -1.0 } else { 1.0 })
+        };
+        let flip = k0 < 0.0;
+        let k = if flip {
+            [-k0, -k[1], -k[2]]
+        } else {
+            [k0, k[1], k[2]]
+        };
+        let half = N as f64 * 0.5;
+        let mut start = [0i64; 3];
+        let mut v = [ZERO; 3];
+        for d in 0..3 {
+            let p = self.grid[d] as f64 * k[d] - half;
+            let j0 = p.ceil();
+            start[d] = exact_int(j0);
+            v[d] = f32x8::splat(2.0 * ((j0 - p) as f32) - 1.0);
+        }
+        if start[0] < 0 || start[0] + N as i64 - 1 > self.grid[0] / 2 {
+            return false;
+        }
+        // Horner, the three axes interleaved, unrolled for the plan's degree.
+        let c = &self.coeffs;
+        let [wx, wy, wz] = match self.degree {
+            4 => horner3::<4>(c, v),
+            5 => horner3::<5>(c, v),
+            6 => horner3::<6>(c, v),
+            7 => horner3::<7>(c, v),
+            8 => horner3::<8>(c, v),
+            9 => horner3::<9>(c, v),
+            10 => horner3::<10>(c, v),
+            11 => horner3::<11>(c, v),
+            12 => horner3::<12>(c, v),
+            _ => {
+                let mut w = [
+                    c[0][self.degree][0],
+                    c[1][self.degree][0],
+                    c[2][self.degree][0],
+                ];
+                for p in (0..self.degree).rev() {
+                    for d in 0..3 {
+                        w[d] = w[d].mul_add(v[d], c[d][p][0]);
+                    }
+                }
+                w
+            }
+        };
+        // y and z taps for t = 0..8 at once: storage row `j & (m - 1)`, period count
+        // `q = (j + m/2) >> log2 m`, and the period sign as the f32 sign bit (odd q, even n).
+        let (yo, yw, ymax) = self.taps8(1, start[1], wy);
+        let (zo, zw, zmax) = self.taps8(2, start[2], wz);
+        let base = 2 * start[0] as usize;
+        if base + ymax + zmax + V::FLOATS > data.len() {
+            return false;
+        }
+        *out = FastTaps {
+            base,
+            yo,
+            zo,
+            yw,
+            zw,
+            wx,
+            flip,
+            sign,
+        };
+        true
+    }
+
+    /// Taps of y or z for frequencies `mirror * (start + t)`: storage offsets, signed weights.
+    #[inline(always)]
+    fn axis(&self, d: usize, start: i64, w: &[f32; MAX_WIDTH], mirror: i64, part: &mut Part<f32>) {
+        let m = self.grid[d];
+        let (offset, weight) = if d == 1 {
+            (&mut part.y_offset, &mut part.y_weight)
+        } else {
+            (&mut part.z_offset, &mut part.z_weight)
+        };
+        for t in 0..self.width {
+            let j = mirror * (start + t as i64);
+            let q = (j + m / 2) >> self.log2[d];
+            let r = (j & (m - 1)) as usize;
+            offset[t] = r * self.stride[d];
+            weight[t] = if self.negative[d] && q & 1 != 0 {
+                -w[t]
+            } else {
+                w[t]
+            };
+        }
+    }
+
+    /// The taps of the point at frequency `k` (cycles per voxel), fvr-core's `Interpolator::at`
+    /// decomposed: `Q(k) = sign * flip?(direct + conj mirrored)`.
+    #[inline(always)]
+    pub fn point(&self, k: [f64; 3], taps: &mut PointTaps<f32>) -> PointFix {
+        let w = self.width;
+        let shift = k[0].round();
+        let sign = if self.negative[0] && (shift as i64) % 2 != 0 {
+            -1.0f32
+        } else {
+            1.0
+        };
+        let mut k = [k[0] - shift, k[1], k[2]];
+        let flip = k[0] < 0.0;
+        if flip {
+            k = [-k[0], -k[1], -k[2]];
+        }
+        let mut start = [0i64; 3];
+        let mut weights = [[0.0f32; MAX_WIDTH]; 3];
+        for d in 0..3 {
+            let p = self.grid[d] as f64 * k[d] - w as f64 * 0.5;
+            let j0 = p.ceil();
+            start[d] = j0 as i64;
+            weights[d] = self.weights(d, (j0 - p) as f32);
+        }
+        let mx = self.grid[0];
+        let (d, m) = (&mut taps.direct, &mut taps.mirrored);
+        d.x_len = 0;
+        m.x_len = 0;
+        for t in 0..w {
+            let j = start[0] + t as i64;
+            let q = (j + mx / 2 - 1) >> self.log2[0];
+            let f = j - (q << self.log2[0]);
+            let wt = if self.negative[0] && q & 1 != 0 {
+                -weights[0][t]
+            } else {
+                weights[0][t]
+            };
+            if f >= 0 {
+                d.x_index[d.x_len] = f as usize;
+                d.x_weight[d.x_len] = wt;
+                d.x_len += 1;
+            } else {
+                m.x_index[m.x_len] = (-f) as usize;
+                m.x_weight[m.x_len] = wt;
+                m.x_len += 1;
+            }
+        }
+        if d.x_len > 0 {
+            d.yz_len = w;
+            self.axis(1, start[1], &weights[1], 1, d);
+            self.axis(2, start[2], &weights[2], 1, d);
+        }
+        if m.x_len > 0 {
+            m.yz_len = w;
+            self.axis(1, start[1], &weights[1], -1, m);
+            self.axis(2, start[2], &weights[2], -1, m);
+        }
+        PointFix { flip, sign }
+    }
+}
+
+/// Fills columns `c0..c1` of the slice's rows `0..=Lv` into `out` (row `ib` at
+/// `out[ib * stride + (a - c0)]`), each value times `pu[a] * pv[ib]`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
+    setup: &Setup,
+    data: &[f32],
+    camera: &fvr_core::Camera,
+    cols: std::ops::Range<usize>,
+    out: &mut [Complex32],
+    stride: usize,
+    pu: &[Complex32],
+    pv: &[Complex32],
+) {
+    let (lu, lv) = (camera.lu, camera.lv);
+    let inv_lu = 1.0 / lu as f64;
+    let inv_lv = 1.0 / lv as f64;
+    let (right, up) = (camera.right, camera.up);
+    let mut taps = PointTaps {
+        direct: Part::empty(),
+        mirrored: Part::empty(),
+    };
+    // Per chunk of a row: first every point's setup (independent iterations, no loads of the
+    // spectrum), then every fast point's w^2 loads and FMAs (addresses already in L1), so the
+    // out-of-order core overlaps points instead of waiting on one point's chain.
+    const CHUNK: usize = 32;
+    let mut fast = [FastTaps::default(); CHUNK];
+    let mut slot = [0usize; CHUNK];
+    for ib in 0..=lv {
+        let fb = fvr_core::slice::row_frequency(ib, lv);
+        let sv = fb as f64 * inv_lv;
+        let row = &mut out[ib * stride..][..cols.len()];
+        let pb = pv[ib];
+        let mut a0 = cols.start;
+        for chunk in row.chunks_mut(CHUNK) {
+            let mut n = 0;
+            for (i, o) in chunk.iter_mut().enumerate() {
+                let a = a0 + i;
+                let su = a as f64 * inv_lu;
+                let k = [
+                    su * right[0] + sv * up[0],
+                    su * right[1] + sv * up[1],
+                    su * right[2] + sv * up[2],
+                ];
+                match setup.fast_setup::<V, N>(data, k, &mut fast[n]) {
+                    true => {
+                        slot[n] = i;
+                        n += 1;
+                    }
+                    false => {
+                        let fix = setup.point(k, &mut taps);
+                        let v = evaluate::<f32, NV>(data, &taps);
+                        let v = (if fix.flip { v.conj() } else { v }) * fix.sign;
+                        *o = v * (pu[a] * pb);
+                    }
+                }
+            }
+            for (t, &i) in fast[..n].iter().zip(&slot[..n]) {
+                let v = fast_finish::<V, N>(data, t);
+                chunk[i] = v * (pu[a0 + i] * pb);
+            }
+            a0 += chunk.len();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn part_for_test<W: Weight>(
+        mk: impl Fn(usize) -> W,
+        lo: usize,
+        w: usize,
+        row: usize,
+    ) -> Part<W> {
+        let mut p = Part::empty();
+        for t in 0..w {
+            p.x_index[t] = lo + t;
+            p.x_weight[t] = mk(t);
+            p.y_offset[t] = 2 * row * (t * 3 % 7);
+            p.y_weight[t] = mk(t + 5);
+            p.z_offset[t] = 2 * row * 7 * (t * 5 % 6);
+            p.z_weight[t] = mk(t + 9);
+        }
+        p.x_len = w;
+        p.yz_len = w;
+        p
+    }
+
+    /// The unchecked loads of `window_n`, up to the very last float of the data, against the
+    /// bounds-checked scalar sum.
+    #[test]
+    #[allow(unsafe_code)]
+    fn unchecked_window_matches_scalar_up_to_the_last_element() {
+        use wide::f32x16;
+        let data: Vec<f32> = (0..600)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.01)
+            .collect();
+        let (zo, yo) = (
+            [0, 100, 200, 300, 400, 0, 0, 0],
+            [0, 20, 40, 60, 80, 0, 0, 0],
+        );
+        let w = [0.5f32, -0.25, 1.0, 0.75, 0.1, 0.0, 0.0, 0.0];
+        let wc = w.map(|x| Complex32::new(x, 0.5 * x));
+        // The farthest row ends exactly at data.len(): 104 + 400 + 80 + 16 = 600.
+        let base = 104;
+        // SAFETY: base + max z + max y + 16 = 600 = data.len() (window_n's contract).
+        let [real] = unsafe { window_n::<f32, f32x16, 5, 1>(&data, base, &zo, &w, &yo, &w) };
+        // SAFETY: as above.
+        let [cplx] =
+            unsafe { window_n::<Complex32, f32x16, 5, 1>(&data, base, &zo, &wc, &yo, &wc) };
+        let mut part = Part::<f32>::empty();
+        let mut partc = Part::<Complex32>::empty();
+        for t in 0..5 {
+            part.y_offset[t] = yo[t] as usize;
+            part.z_offset[t] = zo[t] as usize;
+            part.y_weight[t] = w[t];
+            part.z_weight[t] = w[t];
+            partc.y_offset[t] = yo[t] as usize;
+            partc.z_offset[t] = zo[t] as usize;
+            partc.y_weight[t] = wc[t];
+            partc.z_weight[t] = wc[t];
+        }
+        part.yz_len = 5;
+        partc.yz_len = 5;
+        let (r, c) = (real.to_complex(), cplx.to_complex());
+        for lane in 0..8 {
+            // One x tap of weight 1 at column base/2 + lane picks out that lane.
+            part.x_len = 1;
+            part.x_index[0] = base / 2 + lane;
+            part.x_weight[0] = 1.0;
+            partc.x_len = 1;
+            partc.x_index[0] = base / 2 + lane;
+            partc.x_weight[0] = Complex32::new(1.0, 0.0);
+            let want = accumulate_scalar(&data, &part);
+            let wantc = accumulate_scalar(&data, &partc);
+            assert!((r[lane] - want).norm() < 1e-5, "lane {lane}");
+            assert!((c[lane] - wantc).norm() < 1e-5, "lane {lane}");
+        }
+    }
+
+    #[test]
+    fn simd_sum_matches_scalar_for_real_and_complex_weights() {
+        let row = 20;
+        let data: Vec<f32> = (0..2 * row * 7 * 6)
+            .map(|i| ((i * 7919 % 1013) as f32 - 500.0) * 1e-3)
+            .collect();
+        for w in 1..=8usize {
+            let real = part_for_test(|t| 0.1 + 0.07 * t as f32, 3, w, row);
+            let cplx = part_for_test(
+                |t| Complex32::new(0.1 + 0.07 * t as f32, 0.3 - 0.05 * t as f32),
+                3,
+                w,
+                row,
+            );
+            let close = |a: Complex32, b: Complex32| (a - b).norm() <= 1e-5 * (1.0 + b.norm());
+            let (r1, r2) = (
+                accumulate::<f32, 2>(&data, &real),
+                accumulate_scalar(&data, &real),
+            );
+            assert!(close(r1, r2), "w={w}: {r1} vs {r2}");
+            let (c1, c2) = (
+                accumulate::<Complex32, 2>(&data, &cplx),
+                accumulate_scalar(&data, &cplx),
+            );
+            assert!(close(c1, c2), "w={w}: {c1} vs {c2}");
+            // Complex weights with zero imaginary parts are the real weights.
+            let as_c = part_for_test(|t| Complex32::new(0.1 + 0.07 * t as f32, 0.0), 3, w, row);
+            assert!(close(accumulate::<Complex32, 2>(&data, &as_c), r1));
+        }
+        // A window that does not fit, and loads past the end, fall back to the scalar sum.
+        let mut wide = part_for_test(|t| 1.0 + t as f32, 0, 4, row);
+        wide.x_index[3] = 15;
+        assert_eq!(
+            accumulate::<f32, 1>(&data, &wide),
+            accumulate_scalar(&data, &wide)
+        );
+        let tail = part_for_test(|t| 1.0 + t as f32, row - 2, 2, row);
+        let near_end = &data[..tail.z_offset.iter().max().unwrap() + 2 * row * 6 + 2 * row];
+        let v = accumulate::<f32, 4>(near_end, &tail);
+        assert!((v - accumulate_scalar(near_end, &tail)).norm() < 1e-4);
+    }
+}
