@@ -46,7 +46,8 @@ pub struct Channels {
 
 impl TransferFunction {
     /// A transfer function from control points sorted by strictly increasing value, each with
-    /// finite, non-negative colour and opacity.
+    /// finite, non-negative colour and opacity, and no emission `colour * opacity` (largest
+    /// colour times largest opacity) beyond half of f32's range.
     pub fn new(points: &[ControlPoint]) -> Result<TransferFunction, Error> {
         if points.is_empty() || points.len() > MAX_POINTS {
             return Err(Error::InvalidTransferFunction);
@@ -60,6 +61,9 @@ impl TransferFunction {
             if !ok {
                 return Err(Error::InvalidTransferFunction);
             }
+        }
+        if !emission_fits(points) {
+            return Err(Error::InvalidTransferFunction);
         }
         let blank = ControlPoint {
             value: 0.0,
@@ -92,8 +96,10 @@ impl TransferFunction {
         }
         let i = pts.partition_point(|p| p.value <= v);
         let (a, b) = (pts[i - 1], pts[i]);
-        let t = (v - a.value) / (b.value - a.value);
-        let mix = |x: f32, y: f32| x + (y - x) * t;
+        // In f64: the differences of f32 values far apart (-3e38 and 3e38) overflow f32, and
+        // inf / inf would make t NaN. The mix stays between its ends, so the casts are finite.
+        let t = (v as f64 - a.value as f64) / (b.value as f64 - a.value as f64);
+        let mix = |x: f32, y: f32| (x as f64 + (y as f64 - x as f64) * t) as f32;
         (
             [
                 mix(a.colour[0], b.colour[0]),
@@ -158,6 +164,16 @@ impl TransferFunction {
     }
 }
 
+/// Whether every emission `colour * opacity` the points can interpolate to fits in f32: the
+/// largest colour times the largest opacity, with a factor 2 of headroom for the rounding of
+/// the interpolation.
+fn emission_fits(points: &[ControlPoint]) -> bool {
+    let max = |f: &dyn Fn(&ControlPoint) -> f32| points.iter().map(f).fold(0.0f32, f32::max);
+    let colour = max(&|p| p.colour[0].max(p.colour[1]).max(p.colour[2]));
+    let opacity = max(&|p| p.opacity);
+    colour as f64 * opacity as f64 <= f32::MAX as f64 * 0.5
+}
+
 /// Why a transfer-function text did not parse: the 1-based line and what was wrong there.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ParseError {
@@ -182,6 +198,8 @@ pub enum ParseProblem {
     TooMany,
     /// No points at all.
     Empty,
+    /// Some colour times some opacity overflows f32: the emission would be infinite.
+    Overflow,
 }
 
 impl core::fmt::Display for ParseError {
@@ -193,6 +211,7 @@ impl core::fmt::Display for ParseError {
             ParseProblem::Unsorted => "values must increase strictly from line to line",
             ParseProblem::TooMany => "more than 64 control points",
             ParseProblem::Empty => "no control points",
+            ParseProblem::Overflow => "colour times opacity overflows f32",
         };
         if self.line == 0 {
             write!(f, "transfer function: {what}")
@@ -289,9 +308,10 @@ impl TransferFunction {
                 problem: ParseProblem::Empty,
             });
         }
+        // Each line was checked above; what is left for `new` is the emission bound.
         TransferFunction::new(&points[..len]).map_err(|_| ParseError {
             line: 0,
-            problem: ParseProblem::NotANumber,
+            problem: ParseProblem::Overflow,
         })
     }
 }
@@ -399,5 +419,41 @@ mod tests {
         );
         assert!(TransferFunction::new(&[point(0.0, [-1.0, 0.0, 0.0], 1.0)]).is_err());
         assert!(TransferFunction::new(&[point(f32::NAN, [1.0; 3], 1.0)]).is_err());
+        // Colour times opacity overflowing f32 (found by fuzzing the text format).
+        assert!(TransferFunction::new(&[point(-1.0, [2e38, 1.0, 1.0], 2000.0)]).is_err());
+        assert!(TransferFunction::new(&[
+            point(0.0, [3e38, 0.0, 0.0], 0.0),
+            point(1.0, [0.0; 3], 3e38)
+        ])
+        .is_err());
+        assert_eq!(
+            TransferFunction::parse("-1 2e38 1 1 2000").unwrap_err(),
+            ParseError {
+                line: 0,
+                problem: ParseProblem::Overflow
+            }
+        );
+    }
+
+    #[test]
+    fn far_apart_values_interpolate_finitely() {
+        // (v - a) and (b - a) overflow f32 here: t must not become inf / inf = NaN.
+        let tf = TransferFunction::new(&[
+            point(-3e38, [0.0; 3], 0.0),
+            point(3e38, [1.0, 0.5, 0.25], 1.0),
+        ])
+        .unwrap();
+        for v in [-2e38, 0.0, 1.5e38, 2.9e38] {
+            let (c, a) = tf.lookup(v);
+            assert!(
+                a.is_finite() && c.iter().all(|x| x.is_finite()),
+                "{v}: {c:?} {a}"
+            );
+        }
+        let (c, a) = tf.lookup(1.5e38);
+        assert!(
+            (a - 0.75).abs() < 1e-6 && (c[0] - 0.75).abs() < 1e-6,
+            "{c:?} {a}"
+        );
     }
 }

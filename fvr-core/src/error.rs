@@ -85,7 +85,8 @@ pub enum Error {
     SpectrumMismatch,
     /// A depth-cue parameter is out of range (negative or non-finite extinction, bad order).
     InvalidCue,
-    /// A transfer function's points are unsorted, too many, or not finite and non-negative.
+    /// A transfer function's points are unsorted, too many, not finite and non-negative, or
+    /// some colour times some opacity overflows f32.
     InvalidTransferFunction,
     /// A transparency-density sample is negative, NaN or infinite.
     InvalidDensity {
@@ -160,7 +161,7 @@ impl fmt::Display for Error {
             }
             Error::InvalidTransferFunction => write!(
                 f,
-                "transfer function points must be sorted by value, at most 64, with finite non-negative colour and opacity"
+                "transfer function points must be sorted by value, at most 64, with finite non-negative colour and opacity whose products fit in f32"
             ),
             Error::InvalidCue => write!(
                 f,
