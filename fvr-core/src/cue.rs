@@ -189,6 +189,9 @@ pub fn paper_normalisation(value: f64, extinction: f64, chord: Option<(f64, f64)
 
 /// Applies [`paper_normalisation`] to every pixel of an image rendered with `camera` over a
 /// volume of `dims` with extinction R > 0; pixels whose ray misses the box are set to 0.
+///
+/// A pixel whose normalised value does not fit in f32 (a tiny R makes `1 - beta_final` tiny)
+/// is an [`Error::ImageOverflow`]; the pixels before it have been normalised by then.
 pub fn paper_normalise(
     camera: &crate::camera::Camera,
     dims: [usize; 3],
@@ -200,8 +203,13 @@ pub fn paper_normalise(
     }
     let w = camera.size.width;
     for (i, px) in image.iter_mut().enumerate().take(w * camera.size.height) {
-        let chord = crate::camera::box_chord(camera.pixel(i / w, i % w), camera.dir, dims);
-        *px = paper_normalisation(*px as f64, extinction, chord).unwrap_or(0.0) as f32;
+        let (row, col) = (i / w, i % w);
+        let chord = crate::camera::box_chord(camera.pixel(row, col), camera.dir, dims);
+        let v = paper_normalisation(*px as f64, extinction, chord).unwrap_or(0.0);
+        if v.is_nan() || libm::fabs(v) > f32::MAX as f64 {
+            return Err(Error::ImageOverflow { row, col });
+        }
+        *px = v as f32;
     }
     Ok(())
 }
@@ -279,5 +287,26 @@ mod tests {
             assert_eq!(cue.validate(), Err(Error::InvalidCue));
         }
         assert!(paper_normalisation(1.0, 0.0, Some((0.0, 1.0))).is_none());
+    }
+
+    #[test]
+    fn paper_normalise_refuses_what_f32_cannot_hold() {
+        // R = 1e-307: 1 - beta_final ~ 1e-306, so a pixel of 50 normalises to ~1e307 (found by
+        // tests/no_panic.rs; it used to be written as inf).
+        let view = crate::camera::View::along([0.0, 0.0, 1.0]);
+        let size = crate::camera::ImageSize {
+            width: 3,
+            height: 2,
+        };
+        let dims = [3, 2, 8];
+        let cam = crate::camera::Camera::new(&view, size, dims).unwrap();
+        let mut image = [0.0, 50.0, 1.0, 1.0, 1.0, 1.0];
+        assert_eq!(
+            paper_normalise(&cam, dims, 1e-307, &mut image),
+            Err(Error::ImageOverflow { row: 0, col: 1 })
+        );
+        let mut image = [0.0, 50.0, 1.0, 1.0, 1.0, 1.0];
+        paper_normalise(&cam, dims, 0.1, &mut image).unwrap();
+        assert!(image.iter().all(|v| v.is_finite()));
     }
 }

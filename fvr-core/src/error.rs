@@ -96,6 +96,12 @@ pub enum Error {
     /// The discrete ray-casting step is not finite and positive, or would need too many
     /// samples per ray.
     InvalidStep(f64),
+    /// The continuous ray integral would split a ray into more than 2^24 quadrature pieces:
+    /// its tolerance is too small or its extinction (or density) too large.
+    RayTooCostly {
+        /// Pieces per ray the configuration would need at worst.
+        pieces: f64,
+    },
     /// A row range is empty-backwards or past the image.
     InvalidRows {
         /// First row asked for.
@@ -105,8 +111,12 @@ pub enum Error {
         /// Image height.
         height: usize,
     },
-    /// A pixel value does not fit in f32 (exp(-R t) overflows for strong extinction in front
-    /// of the centre plane).
+    /// The volume's spectrum overflows f32: its samples (less the background) are too large
+    /// for the sums of the 3D FFT.
+    SpectrumOverflow,
+    /// A pixel value does not fit in f32: exp(-R t) overflows for strong extinction in front
+    /// of the centre plane, samples near f32's range overflow the sums, or the paper's
+    /// normalisation divides by a vanishing opacity.
     ImageOverflow {
         /// Row of the first such pixel.
         row: usize,
@@ -175,13 +185,21 @@ impl fmt::Display for Error {
                 f,
                 "ray step {s} is invalid: it must be finite, positive and not need more than 2^24 samples per ray"
             ),
+            Error::RayTooCostly { pieces } => write!(
+                f,
+                "the continuous ray integral would need {pieces:.1e} quadrature pieces per ray (at most 2^24): raise the tolerance or lower the extinction"
+            ),
             Error::InvalidRows { start, end, height } => write!(
                 f,
                 "rows {start}..{end} are not a range within an image of height {height}"
             ),
+            Error::SpectrumOverflow => write!(
+                f,
+                "the volume's spectrum overflows f32: its samples are too large; scale them down"
+            ),
             Error::ImageOverflow { row, col } => write!(
                 f,
-                "pixel ({row}, {col}) overflows f32: the extinction is too strong for this volume"
+                "pixel ({row}, {col}) overflows f32: the extinction or the sample values are too large"
             ),
         }
     }

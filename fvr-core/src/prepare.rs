@@ -183,6 +183,14 @@ pub fn prepare<'a>(
         })
         .map_err(fft_err)?;
     }
+    // Samples near f32's range overflow the FFT's sums (or `q - c` itself): refuse the result
+    // rather than hand render an inf or NaN spectrum.
+    if spectrum
+        .iter()
+        .any(|z| !(z.re.is_finite() && z.im.is_finite()))
+    {
+        return Err(Error::SpectrumOverflow);
+    }
     Spectrum::from_parts(plan, &*spectrum, c)
 }
 

@@ -294,9 +294,19 @@ impl<'a> RayCast<'a> {
                 if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
                     return Err(Error::InvalidTolerance(tolerance));
                 }
+                // A ray's pieces: its length times the integrand's rate bound (the worst
+                // direction's bandwidth pi sqrt(3) plus the largest extinction) over the reach
+                // of the largest rule. A tiny tolerance or a huge extinction would otherwise
+                // split each ray into billions of pieces (a hang, not an answer).
+                let diag = libm::sqrt(self.dims.iter().map(|&n| n as f64 * n as f64).sum());
+                let omega = core::f64::consts::PI * libm::sqrt(3.0) + gamma_max;
+                let pieces = diag * omega / rules::top_reach(tolerance);
+                if pieces.is_nan() || pieces > MAX_STEPS_PER_RAY {
+                    return Err(Error::RayTooCostly { pieces });
+                }
             }
             Integration::Discrete { step } => {
-                let diag = libm::sqrt(self.dims.iter().map(|&n| (n * n) as f64).sum());
+                let diag = libm::sqrt(self.dims.iter().map(|&n| n as f64 * n as f64).sum());
                 if !(step.is_finite() && step > 0.0 && diag / step <= MAX_STEPS_PER_RAY) {
                     return Err(Error::InvalidStep(step));
                 }

@@ -36,6 +36,13 @@ fn log_bound(m: usize, x: f64) -> f64 {
     2.0 * m as f64 * libm::log(x) + 4.0 * lf(m) - libm::log(2.0 * m as f64 + 1.0) - 3.0 * lf(2 * m)
 }
 
+/// The largest `x = h omega` the biggest rule serves at `tolerance`: a sub-interval with a
+/// larger x is split into `ceil(x / reach)` parts.
+pub fn top_reach(tolerance: f64) -> f64 {
+    let lx = (libm::log(tolerance) - log_bound(MAX_NODES, 1.0)) / (2.0 * MAX_NODES as f64);
+    libm::exp(lx)
+}
+
 impl Rules {
     /// Rules for `tolerance` (relative, per sub-interval), with at least `min_nodes` nodes, and
     /// integration matrices when `with_integration` (needed only for a density gamma(x)).
