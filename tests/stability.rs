@@ -647,10 +647,11 @@ fn sweep_tolerance(name: &str, volume: &[f32], dims: [usize; 3], views: &[View])
 }
 
 fn assert_falls(name: &str, errs: &[f64]) {
-    // Monotone, allowing 20% of jitter once the error is at the f32 floor (1e-6).
+    // Monotone: a rise of at most 1% (two tolerances that get the same width and nearly the
+    // same shape), or 20% once the error is at the f32 floor (1e-6).
     for (i, pair) in errs.windows(2).enumerate() {
         assert!(
-            pair[1] <= pair[0] || pair[1] <= 1.2 * pair[0].max(1e-6),
+            pair[1] <= 1.01 * pair[0] || pair[1] <= 1.2 * pair[0].max(1e-6),
             "{name}: error rose from {:.3e} (eps {:.0e}) to {:.3e} (eps {:.0e})",
             pair[0],
             EPSILONS[i],
@@ -872,6 +873,7 @@ fn images_are_continuous_across_an_axis() {
     let mut hot = vec![0.0f32; 16 * 14 * 12];
     hot[(5 * 14 + 6) * 16 + 9] = 1.0;
     let blobs = sample_blobs(dims, &random_blobs(dims, 3, 2));
+    let mut worst: f64 = 0.0;
     for (name, volume) in [("hot voxel", &hot), ("blobs", &blobs)] {
         let p = prepared(
             volume,
@@ -904,6 +906,7 @@ fn images_are_continuous_across_an_axis() {
                     let d = [0, 1, 2].map(|i| axis[i] + angle * tilt[i] * (1.0 - axis[i].abs()));
                     let (off, _) = p.render(&plain(View { direction: d, up }, size));
                     let diff = rel(&off, &on);
+                    worst = worst.max(diff / (1e-6 + 40.0 * angle));
                     assert!(
                         diff <= 1e-6 + 40.0 * angle,
                         "{name} axis {axis:?} angle {angle:e}: {diff:.3e}"
@@ -912,6 +915,7 @@ fn images_are_continuous_across_an_axis() {
             }
         }
     }
+    eprintln!("continuity across an axis: worst difference / bound {worst:.2e}");
 }
 
 #[test]
@@ -919,6 +923,7 @@ fn thin_and_needle_volumes_match_the_exact_model() {
     // One voxel thick along an axis, and a needle (1 x 2 x 40): the padded grid is tiny along
     // the thin axes and the projected extent is set by the long one.
     let eps = 1e-4;
+    let mut worst: f64 = 0.0;
     for dims in [
         [1usize, 12, 10],
         [11, 1, 9],
@@ -948,6 +953,7 @@ fn thin_and_needle_volumes_match_the_exact_model() {
             let exact = exact_image(&volume, dims, &cam, 0.0);
             let (img, _) = p.render(&plain(view, size));
             let err = rel_l2(&img, &exact);
+            worst = worst.max(err);
             assert!(
                 err <= eps,
                 "dims {dims:?} view {:?}: {err:.3e}",
@@ -955,6 +961,7 @@ fn thin_and_needle_volumes_match_the_exact_model() {
             );
         }
     }
+    eprintln!("thin and needle volumes: worst error {worst:.2e} (bound {eps:.0e})");
 }
 
 #[test]
@@ -964,6 +971,7 @@ fn images_smaller_or_larger_than_the_extent_match_the_exact_model() {
     // background so the box term is cropped too.
     let dims = [14, 12, 16];
     let eps = 1e-4;
+    let mut worst: f64 = 0.0;
     let volume: Vec<f32> = sample_blobs(dims, &random_blobs(dims, 3, 30))
         .iter()
         .map(|v| v - 2.0)
@@ -997,6 +1005,7 @@ fn images_smaller_or_larger_than_the_extent_match_the_exact_model() {
             let exact = exact_image(&volume, dims, &cam, p.background as f64);
             let (img, _) = p.render(&plain(view, size));
             let err = rel_l2(&img, &exact);
+            worst = worst.max(err);
             assert!(
                 err <= eps,
                 "size {size:?} view {:?}: {err:.3e}",
@@ -1004,4 +1013,5 @@ fn images_smaller_or_larger_than_the_extent_match_the_exact_model() {
             );
         }
     }
+    eprintln!("crops and oversized images: worst error {worst:.2e} (bound {eps:.0e})");
 }
