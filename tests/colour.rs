@@ -15,7 +15,7 @@ use num_complex::Complex32;
 
 struct Scene {
     plan: Plan,
-    spectra: Vec<(Vec<Complex32>, f32)>,
+    spectra: Vec<(Vec<Complex32>, fvr_core::SpectrumMeta)>,
 }
 
 impl Scene {
@@ -26,10 +26,10 @@ impl Scene {
             .map(|v| {
                 let mut spec = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
                 let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
-                let bg = prepare(&plan, v, Background::Value(0.0), &mut spec, &mut scratch)
+                let meta = prepare(&plan, v, Background::Value(0.0), &mut spec, &mut scratch)
                     .unwrap()
-                    .background();
-                (spec, bg)
+                    .meta();
+                (spec, meta)
             })
             .collect();
         Scene { plan, spectra }
@@ -40,7 +40,7 @@ impl Scene {
         let spectra: Vec<Spectrum> = self
             .spectra
             .iter()
-            .map(|(s, bg)| Spectrum::from_parts(&self.plan, s, *bg).unwrap())
+            .map(|(s, meta)| Spectrum::from_meta(&self.plan, s, *meta).unwrap())
             .collect();
         let refs: Vec<&Spectrum> = spectra.iter().collect();
         let n = frame.size.width * frame.size.height;

@@ -14,26 +14,27 @@ struct Prepared {
     plan: Plan,
     spec: Vec<Complex32>,
     background: f32,
+    meta: fvr_core::SpectrumMeta,
 }
 
 fn prepared(volume: &[f32], dims: [usize; 3], request: PlanRequest, bg: Background) -> Prepared {
     let plan = Plan::new(dims, &request).unwrap();
     let mut spec = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
     let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
-    let background = prepare(&plan, volume, bg, &mut spec, &mut scratch)
+    let meta = prepare(&plan, volume, bg, &mut spec, &mut scratch)
         .unwrap()
-        .background();
+        .meta();
     Prepared {
         plan,
         spec,
-        background,
+        background: meta.background,
+        meta,
     }
 }
 
 impl Prepared {
     fn render(&self, frame: &Frame) -> Result<(Vec<f32>, fvr_core::FrameReport), Error> {
-        let spectrum =
-            fvr_core::Spectrum::from_parts(&self.plan, &self.spec, self.background).unwrap();
+        let spectrum = fvr_core::Spectrum::from_meta(&self.plan, &self.spec, self.meta).unwrap();
         let mem = self.plan.memory_for_view(&frame.view, frame.size).unwrap();
         let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
         let mut img = vec![0.0f32; frame.size.width * frame.size.height];
@@ -85,7 +86,14 @@ fn exponential_matches_exact_model_at_1e4_up_to_rn_8() {
                 view.direction,
                 rep.kernel_width
             );
-            assert!(rep.estimate <= 1e-4);
+            // The view's (data-aware) estimate is never below the measured error (how close it
+            // comes is the stability suite's business).
+            assert!(
+                rep.estimate >= err,
+                "R.N={rn} view {:?}: estimate {:.3e} measured {err:.3e}",
+                view.direction,
+                rep.estimate
+            );
         }
     }
 }

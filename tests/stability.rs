@@ -28,25 +28,27 @@ struct Prepared {
     plan: Plan,
     spec: Vec<Complex32>,
     background: f32,
+    meta: fvr_core::SpectrumMeta,
 }
 
 fn prepared(volume: &[f32], dims: [usize; 3], request: PlanRequest, bg: Background) -> Prepared {
     let plan = Plan::new(dims, &request).unwrap();
     let mut spec = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
     let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
-    let background = prepare(&plan, volume, bg, &mut spec, &mut scratch)
+    let meta = prepare(&plan, volume, bg, &mut spec, &mut scratch)
         .unwrap()
-        .background();
+        .meta();
     Prepared {
         plan,
         spec,
-        background,
+        background: meta.background,
+        meta,
     }
 }
 
 impl Prepared {
     fn try_render(&self, frame: &Frame) -> Result<(Vec<f32>, FrameReport), Error> {
-        let spectrum = Spectrum::from_parts(&self.plan, &self.spec, self.background).unwrap();
+        let spectrum = Spectrum::from_meta(&self.plan, &self.spec, self.meta).unwrap();
         let mem = self.plan.memory_for_view(&frame.view, frame.size)?;
         let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
         let mut img = vec![0.0f32; frame.size.width * frame.size.height];
@@ -758,11 +760,13 @@ fn plain_estimates_are_within_ten_times_the_measured_error() {
             let planned = p.plan.estimate().plain();
             for (view, (cam, exact)) in views.iter().zip(&cams) {
                 let (img, rep) = p.render(&plain(*view, cam.size));
-                assert_eq!(rep.estimate, planned);
+                let measured = rel_l2(&img, exact);
+                // The plan's data-independent figure and the view's data-aware one.
+                ratios.push((format!("{name} plain eps {eps:.0e}"), planned, measured));
                 ratios.push((
-                    format!("{name} plain eps {eps:.0e}"),
-                    planned,
-                    rel_l2(&img, exact),
+                    format!("{name} plain, per view, eps {eps:.0e}"),
+                    rep.estimate,
+                    measured,
                 ));
             }
         }
@@ -845,9 +849,10 @@ fn per_view_cued_estimates_are_within_ten_times_on_full_band_data() {
 }
 
 #[test]
-#[ignore = "fvr-core: FrameReport::estimate of a view cued at R <= max_extinction is the plan's \
-            worst case over directions, not the view's: 11-19x pessimistic on full-band data, \
-            up to 253x on smooth blobs (see docs/reliability.md)"]
+#[ignore = "FrameReport::estimate of cued views is data-aware (each axis's error weighted by the \
+            volume's energy profile) and within 10x on full-band data, but on centred smooth \
+            blobs at R.N = 4, eps 1e-3 it is still up to 138x pessimistic (4 of 48 views): the \
+            interpolation error it sees near the centre does not reach low-frequency content"]
 fn frame_report_estimates_of_cued_views_are_within_ten_times() {
     let (report, _) = cued_ratios();
     let bad = summarise("FrameReport cued", &report);

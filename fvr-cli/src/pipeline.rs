@@ -17,6 +17,7 @@ use fvr_core::colour::TransferFunction;
 use fvr_core::phantom::{demo_blobs, sample, Blob, DEMO_BLOBS};
 use fvr_core::{
     Background, Error, Frame, FrameReport, KernelChoice, KernelFamily, Plan, PlanRequest, Spectrum,
+    SpectrumMeta,
 };
 use num_complex::Complex32;
 use std::path::Path;
@@ -366,16 +367,16 @@ pub fn prepare(
     data: &[f32],
     bg: Background,
     progress: Progress,
-) -> Result<(Vec<Complex32>, f32), Failure> {
+) -> Result<(Vec<Complex32>, SpectrumMeta), Failure> {
     let zero = Complex32::new(0.0, 0.0);
     let mut spectrum = buffer(plan.spectrum_len(), zero, "spectrum")?;
     let mut scratch = buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
     let stage = progress.spinner("preparing the spectrum (3D FFT)");
-    let c = fvr_core::prepare(plan, data, bg, &mut spectrum, &mut scratch)
+    let meta = fvr_core::prepare(plan, data, bg, &mut spectrum, &mut scratch)
         .map_err(|e| Failure::core("prepare", e))?
-        .background();
+        .meta();
     stage.finish();
-    Ok((spectrum, c))
+    Ok((spectrum, meta))
 }
 
 /// Prepares one spectrum per emission volume (one scratch serves them all; each volume is
@@ -385,7 +386,7 @@ pub fn prepare_all(
     volumes: Vec<Vec<f32>>,
     bg: Background,
     progress: Progress,
-) -> Result<Vec<(Vec<Complex32>, f32)>, Failure> {
+) -> Result<Vec<(Vec<Complex32>, SpectrumMeta)>, Failure> {
     let zero = Complex32::new(0.0, 0.0);
     let mut scratch = buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
     let k = volumes.len();
@@ -398,12 +399,12 @@ pub fn prepare_all(
             format!("preparing spectrum {} of {k} (3D FFT)", i + 1)
         };
         let stage = progress.spinner(&what);
-        let c = fvr_core::prepare(plan, &data, bg, &mut spectrum, &mut scratch)
+        let meta = fvr_core::prepare(plan, &data, bg, &mut spectrum, &mut scratch)
             .map_err(|e| Failure::core("prepare", e))?
-            .background();
+            .meta();
         stage.finish();
         drop(data);
-        out.push((spectrum, c));
+        out.push((spectrum, meta));
     }
     Ok(out)
 }
@@ -411,11 +412,11 @@ pub fn prepare_all(
 /// Views of prepared spectra for the renderer.
 pub fn spectra<'a>(
     plan: &'a Plan,
-    prepared: &'a [(Vec<Complex32>, f32)],
+    prepared: &'a [(Vec<Complex32>, SpectrumMeta)],
 ) -> Result<Vec<Spectrum<'a>>, Failure> {
     prepared
         .iter()
-        .map(|(s, c)| Spectrum::from_parts(plan, s, *c).map_err(|e| Failure::core("spectrum", e)))
+        .map(|(s, m)| Spectrum::from_meta(plan, s, *m).map_err(|e| Failure::core("spectrum", e)))
         .collect()
 }
 
@@ -509,7 +510,7 @@ mod tests {
             let plan = Plan::new(dims, &PlanRequest::default()).unwrap();
             let (_, c) =
                 prepare(&plan, &data, Background::BorderMedian, Progress::new(false)).unwrap();
-            assert_eq!(border_median(&data, dims), c, "{dims:?}");
+            assert_eq!(border_median(&data, dims), c.background, "{dims:?}");
         }
     }
 }

@@ -42,4 +42,4 @@ pub use kernel::{KernelFamily, KernelShape};
 pub use plan::{ErrorEstimate, KernelChoice, Memory, Plan, PlanRequest};
 pub use prepare::{prepare, Background};
 pub use render::{render, render_channels, render_plain, Frame, FrameReport};
-pub use spectrum::Spectrum;
+pub use spectrum::{EnergyProfile, Spectrum, SpectrumMeta};

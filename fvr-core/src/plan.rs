@@ -17,12 +17,14 @@
 //! then tuned for that width by a golden-section search on the same estimate.
 
 use crate::camera::{grid_len, Camera, ImageSize, View};
+use crate::cue::DepthCue;
 use crate::error::Error;
 use crate::kernel::deapod::Deapodization;
 use crate::kernel::least_squares::AxisSystem;
 use crate::kernel::table::{KernelTable, MAX_WIDTH};
 use crate::kernel::view::ComplexTable;
 use crate::kernel::{KernelFamily, KernelShape};
+use crate::spectrum::{EnergyProfile, PROFILE_BINS};
 use num_complex::Complex64;
 
 /// The default tolerance (relative L2 error of the image).
@@ -184,6 +186,9 @@ pub struct Plan {
     cue_reach: [[f64; MAX_WIDTH + 1]; 3],
     /// The share of the tolerance each cued axis may use.
     cue_share: f64,
+    /// The plain weights' errors per axis, kept for the data-aware per-view estimate.
+    plain_errors: [AxisError; 3],
+
     estimate: ErrorEstimate,
     tolerance: f64,
     max_extinction: f64,
@@ -295,6 +300,7 @@ impl Plan {
                 axis_tables,
                 cue_reach: [[0.0; MAX_WIDTH + 1]; 3],
                 cue_share: 1.0 / 3.0,
+                plain_errors: [AxisError::default(); 3],
                 estimate: ErrorEstimate {
                     kernel: 0.0,
                     roundoff: 0.0,
@@ -305,6 +311,7 @@ impl Plan {
                 max_extinction: r_max,
                 best_effort: request.best_effort,
             };
+            plan.plain_errors = plan.plain_axis_errors();
             plan.estimate = plan.estimate_errors()?;
             if weights == Weights::Kernel && r_max > 0.0 {
                 // The continued kernel has phi's width: the cue constrains the search.
@@ -599,6 +606,8 @@ impl Plan {
     /// gets a share of the tolerance; if the three shares combined miss it, they shrink.
     fn with_cue_widths(mut self) -> Result<Plan, Error> {
         let fit_target = (self.tolerance * 0.02).max(2e-8);
+        // Each axis may use 1/sqrt(3) of the tolerance (three axes in quadrature); if the
+        // directions checked add up to more, the share shrinks.
         let mut share = 1.0 / libm::sqrt(3.0);
         for _ in 0..5 {
             self.fill_reach(share)?;
@@ -623,7 +632,8 @@ impl Plan {
             }
             let budget = self.axis_budget(d);
             for w in self.shape.width..=MAX_WIDTH {
-                // Bisection for the largest |a| <= r_max this width serves.
+                // Bisection for the largest |a| <= r_max this width serves; the error there is
+                // the worst this width contributes to any view (it grows with |a|).
                 if self.shifted_error_at(d, w, r_max)?.worst() <= budget {
                     self.cue_reach[d][w] = r_max;
                     break;
@@ -690,6 +700,48 @@ impl Plan {
     ///
     /// For the exponential cue each axis carries the shift of its component of V; the worst
     /// directions are along an axis (the whole shift on one axis) and the diagonal.
+    /// The estimated relative L2 error of one image of `cue` along `dir` (unit), data-aware:
+    /// each axis's gridding error is weighted by where the volume's energy lies along it
+    /// (`profile`, recorded by prepare), where the plan's own estimate assumes the worst
+    /// position. `exponential` are the per-axis tables an exponential view renders with. Other
+    /// cues report the plain figure (the Taylor cue's truncation is its own, intended, error).
+    pub fn frame_estimate(
+        &self,
+        profile: Option<&EnergyProfile>,
+        cue: &DepthCue,
+        dir: [f64; 3],
+        exponential: Option<&[ComplexTable; 3]>,
+    ) -> f64 {
+        let bins = |d: usize| profile.map(|p| &p.bins[d]);
+        let weighted = |e: &[AxisError; 3]| [0, 1, 2].map(|d| e[d].weighted(bins(d)));
+        let combine = |e: &[AxisError; 3]| combine_oblique(e).max(combine_aligned(e));
+        let plain = weighted(&self.plain_errors);
+        let r = cue.extinction();
+        match (cue, exponential) {
+            (DepthCue::Exponential { .. }, Some(tables)) if r > 0.0 => {
+                let shifted = [0, 1, 2].map(|d| {
+                    let a = r * dir[d];
+                    let t = &tables[d];
+                    axis_error_of(
+                        t.width(),
+                        |tap, u| t.value(tap, u),
+                        &self.deapod,
+                        self.dims[d],
+                        self.grid[d],
+                        |x| libm::exp(-a * x),
+                    )
+                });
+                let kernel = combine(&weighted(&shifted));
+                let roundoff = F32_FLOOR * amplification(&shifted, &self.plain_errors);
+                libm::sqrt(kernel * kernel + roundoff * roundoff)
+            }
+            _ => {
+                let kernel = combine(&plain);
+                libm::sqrt(kernel * kernel + F32_FLOOR * F32_FLOOR)
+            }
+        }
+    }
+
     fn estimate_errors(&self) -> Result<ErrorEstimate, Error> {
         let plain = self.plain_axis_errors();
         let kernel = combine_oblique(&plain).max(combine_aligned(&plain));
@@ -717,34 +769,45 @@ impl Plan {
     /// Fills the cued part of the estimate for views up to `max_extinction` with the current
     /// cue width.
     fn estimate_cue(&mut self, fit_target: f64) -> Result<(), Error> {
-        let (dims, grid) = (self.dims, self.grid);
         let r_max = self.max_extinction;
         if r_max == 0.0 || self.shape.family.is_classic() {
             return Ok(());
         }
         let plain = self.plain_axis_errors();
-        let diag = 1.0 / libm::sqrt(3.0);
-        let mut full = [AxisError::default(); 3];
-        let mut third = [AxisError::default(); 3];
-        for d in 0..3 {
-            match (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
-                Some(same) => {
-                    full[d] = full[same];
-                    third[d] = third[same];
-                }
-                None => {
-                    full[d] = self.shifted_axis_error(d, r_max, fit_target)?;
-                    third[d] = self.shifted_axis_error(d, r_max * diag, fit_target)?;
+        // Axis components of the directions checked, up to sign (the error is even in a): the
+        // three axes, the diagonal, the face diagonals and six generic directions, so that
+        // mixes of per-axis shifts, and so of per-axis widths, are represented.
+        const H: f64 = core::f64::consts::FRAC_1_SQRT_2;
+        const T: f64 = 0.577_350_269_189_625_8; // 1 / sqrt(3)
+        const DIRS: [[f64; 3]; 13] = [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [T, T, T],
+            [H, H, 0.0],
+            [H, 0.0, H],
+            [0.0, H, H],
+            [0.872_871_561, 0.436_435_780, 0.218_217_890],
+            [0.218_217_890, 0.872_871_561, 0.436_435_780],
+            [0.436_435_780, 0.218_217_890, 0.872_871_561],
+            [0.688_247_202, 0.688_247_202, 0.229_415_734],
+            [0.229_415_734, 0.688_247_202, 0.688_247_202],
+            [0.688_247_202, 0.229_415_734, 0.688_247_202],
+        ];
+        let (mut worst, mut amp) = (0.0f64, 1.0f64);
+        for dir in DIRS {
+            let mut e = plain;
+            for d in 0..3 {
+                if dir[d] != 0.0 {
+                    e[d] = self.shifted_axis_error(d, r_max * dir[d], fit_target)?;
                 }
             }
-        }
-        let mut worst = combine_oblique(&third);
-        let mut amp = amplification(&third, &plain);
-        for d in 0..3 {
-            let mut one = plain;
-            one[d] = full[d];
-            worst = worst.max(combine_oblique(&one)).max(combine_aligned(&one));
-            amp = amp.max(amplification(&one, &plain));
+            worst = worst.max(combine_oblique(&e));
+            if dir.iter().filter(|c| **c != 0.0).count() == 1 {
+                // A view along an axis pins every axis's offset.
+                worst = worst.max(combine_aligned(&e));
+            }
+            amp = amp.max(amplification(&e, &plain));
         }
         self.estimate.cue_kernel = worst;
         self.estimate.cue_roundoff = F32_FLOOR * amp;
@@ -958,9 +1021,9 @@ fn tune_beta(
     })
 }
 
-/// Offsets u sampled per axis, and positions x.
+/// Offsets u sampled per axis, and positions for the worst figures of a long axis.
+const WORST_POSITIONS: usize = 40;
 const U_SAMPLES: usize = 16;
-const X_SAMPLES: usize = 24;
 
 /// The oblique-view combination of per-axis errors.
 fn combine_oblique(e: &[AxisError; 3]) -> f64 {
@@ -986,7 +1049,7 @@ fn amplification(shifted: &[AxisError; 3], plain: &[AxisError; 3]) -> f64 {
 }
 
 /// The 1D gridding error of one axis, each figure at its worst position.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct AxisError {
     /// Magnitude of the mean over offsets u in the cell.
     pub mean: f64,
@@ -996,12 +1059,50 @@ pub(crate) struct AxisError {
     pub aligned: f64,
     /// Largest sum of |weights| over offsets.
     pub l1: f64,
+    /// Absolute errors at each energy-profile bin's central sample.
+    pub bins: [BinError; PROFILE_BINS],
+    /// Bins used (the axis length when it is shorter than [`PROFILE_BINS`]).
+    pub bin_count: usize,
+}
+
+/// The absolute error figures at one sample position, and the target's square there.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct BinError {
+    pub mean: f64,
+    pub rms: f64,
+    pub aligned: f64,
+    pub target_sq: f64,
 }
 
 impl AxisError {
     /// The figure that bounds this axis's contribution to any view's error.
     pub fn worst(&self) -> f64 {
         self.rms.max(self.aligned)
+    }
+
+    /// The errors weighted by where the volume's energy lies along this axis (`bins` sums to
+    /// 1): each figure's square averaged over the bins with the volume's energy times the
+    /// target's square, relative to the average of the target's square with the same weights.
+    /// Without a profile, the worst position's figures.
+    pub fn weighted(&self, profile: Option<&[f32; PROFILE_BINS]>) -> AxisError {
+        let Some(p) = profile else { return *self };
+        let (mut mean, mut rms, mut aligned, mut norm) = (0.0, 0.0, 0.0, 0.0);
+        for (b, e) in self.bins.iter().enumerate().take(self.bin_count) {
+            let wgt = p[b] as f64;
+            mean += wgt * e.mean * libm::sqrt(e.target_sq);
+            rms += wgt * e.rms * e.rms;
+            aligned += wgt * e.aligned * e.aligned;
+            norm += wgt * e.target_sq;
+        }
+        if norm.is_nan() || norm <= 0.0 {
+            return *self;
+        }
+        AxisError {
+            mean: mean / norm,
+            rms: libm::sqrt(rms / norm),
+            aligned: libm::sqrt(aligned / norm),
+            ..*self
+        }
     }
 }
 
@@ -1012,7 +1113,8 @@ impl AxisError {
 /// ```
 ///
 /// relative to the RMS of the target T over the axis's sample positions, summarised over
-/// offsets, at the worst position.
+/// offsets at the worst position, and per energy-profile bin (at each bin's central sample) for
+/// the data-aware estimate.
 pub(crate) fn axis_error_of(
     w: usize,
     psi: impl Fn(usize, f64) -> Complex64,
@@ -1038,45 +1140,82 @@ pub(crate) fn axis_error_of(
             1.0
         }
     };
-    // Only the sample positions carry data: the least-squares weights fit exactly those.
-    let positions = n.min(X_SAMPLES + 1);
     // The weights' L1 norm relative to the target's scale: how much the sum cancels.
+    let mut psi_u = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; U_SAMPLES + 1];
     let mut l1 = 0.0f64;
-    for iu in 0..=U_SAMPLES {
-        let u = iu as f64 / U_SAMPLES as f64;
-        l1 = l1.max((0..w).map(|t| psi(t, u).norm()).sum());
+    for (iu, row) in psi_u.iter_mut().enumerate() {
+        let u = if iu < U_SAMPLES {
+            (iu as f64 + 0.5) / U_SAMPLES as f64
+        } else {
+            aligned_u
+        };
+        for (t, v) in row.iter_mut().enumerate().take(w) {
+            *v = psi(t, u);
+        }
+        l1 = l1.max(row.iter().take(w).map(|v| v.norm()).sum());
     }
     out.l1 = l1 * scale;
-    for ix in 0..positions {
-        let i = if positions == 1 {
-            0
+    // Only the sample positions carry data: the least-squares weights fit exactly those. The
+    // positions are each profile bin's central sample and the two ends.
+    // The worst figures look at every sample of short axes and at WORST_POSITIONS evenly
+    // spaced ones of long axes (the error oscillates between neighbouring samples near the
+    // faces); the bins at their central samples.
+    let bins = n.min(PROFILE_BINS);
+    let spread = if n <= WORST_POSITIONS {
+        n
+    } else {
+        WORST_POSITIONS
+    };
+    let tau = 2.0 * core::f64::consts::PI;
+    for slot in 0..bins + spread {
+        let i = if slot < bins {
+            crate::spectrum::bin_centre(slot, n)
+        } else if spread == n {
+            slot - bins
         } else {
-            (ix * (n - 1) + (positions - 1) / 2) / (positions - 1)
+            ((slot - bins) * (n - 1) + (spread - 1) / 2) / (spread - 1)
         };
         let x = i as f64 - half;
         let xi = x / m as f64;
         let corr = deapod.transform(xi);
         let want = target(x);
-        let error_at = |u: f64| {
+        // exp(2 pi i s_t xi) = exp(2 pi i (w/2 - t) xi) exp(-2 pi i u xi).
+        let mut tap = [Complex64::new(0.0, 0.0); MAX_WIDTH];
+        for (t, v) in tap.iter_mut().enumerate().take(w) {
+            let (sn, cs) = libm::sincos(tau * (w as f64 * 0.5 - t as f64) * xi);
+            *v = Complex64::new(cs, sn);
+        }
+        let error_at = |iu: usize, u: f64| {
+            let (sn, cs) = libm::sincos(-tau * u * xi);
             let mut acc = Complex64::new(0.0, 0.0);
             for t in 0..w {
-                let s = crate::kernel::table::tap_argument(w, t, u);
-                let (sn, cs) = libm::sincos(2.0 * core::f64::consts::PI * s * xi);
-                acc += Complex64::new(cs, sn) * psi(t, u);
+                acc += tap[t] * psi_u[iu][t];
             }
-            (acc / corr - want) * scale
+            acc * Complex64::new(cs, sn) / corr - want
         };
         let mut sum = Complex64::new(0.0, 0.0);
         let mut sum_sq = 0.0;
         for iu in 0..U_SAMPLES {
-            let e = error_at((iu as f64 + 0.5) / U_SAMPLES as f64);
+            let e = error_at(iu, (iu as f64 + 0.5) / U_SAMPLES as f64);
             sum += e;
             sum_sq += e.norm_sqr();
         }
-        out.mean = out.mean.max((sum / U_SAMPLES as f64).norm());
-        out.rms = out.rms.max(libm::sqrt(sum_sq / U_SAMPLES as f64));
-        out.aligned = out.aligned.max(error_at(aligned_u).norm());
+        let mean = (sum / U_SAMPLES as f64).norm();
+        let rms = libm::sqrt(sum_sq / U_SAMPLES as f64);
+        let aligned = error_at(U_SAMPLES, aligned_u).norm();
+        out.mean = out.mean.max(mean * scale);
+        out.rms = out.rms.max(rms * scale);
+        out.aligned = out.aligned.max(aligned * scale);
+        if slot < bins {
+            out.bins[slot] = BinError {
+                mean,
+                rms,
+                aligned,
+                target_sq: want * want,
+            };
+        }
     }
+    out.bin_count = bins;
     out
 }
 

@@ -19,7 +19,7 @@
 use crate::error::{Buffer, Error};
 use crate::fft;
 use crate::plan::{half_len, Plan};
-use crate::spectrum::Spectrum;
+use crate::spectrum::{bin_of, EnergyProfile, Spectrum, PROFILE_BINS};
 use num_complex::Complex32;
 
 /// How the constant background c is chosen.
@@ -145,11 +145,20 @@ pub fn prepare<'a>(
         max: fft::MAX_LEN,
     };
 
-    // x: real to complex, only for rows that hold samples.
+    // x: real to complex, only for rows that hold samples; the energy profile on the way.
+    let mut energy = [[0.0f64; PROFILE_BINS]; 3];
     for iz in 0..nz {
         for iy in 0..ny {
             let scale = dy[iy].re * dz[iz].re;
             let src = &volume[(iz * ny + iy) * nx..][..nx];
+            let mut line = 0.0f64;
+            for (ix, &v) in src.iter().enumerate() {
+                let e = ((v - c) as f64) * ((v - c) as f64);
+                energy[0][bin_of(ix, nx)] += e;
+                line += e;
+            }
+            energy[1][bin_of(iy, ny)] += line;
+            energy[2][bin_of(iz, nz)] += line;
             let sample = |i: usize| {
                 if i < nx {
                     (src[i] - c) * dx[i].re * scale
@@ -191,7 +200,27 @@ pub fn prepare<'a>(
     {
         return Err(Error::SpectrumOverflow);
     }
-    Spectrum::from_parts(plan, &*spectrum, c)
+    let spectrum = Spectrum::from_parts(plan, &*spectrum, c)?;
+    Ok(match profile_of(&energy, dims) {
+        Some(p) => spectrum.with_profile(p),
+        None => spectrum,
+    })
+}
+
+/// Normalises per-bin energies into an [`EnergyProfile`] (`None` for an all-zero volume or
+/// energies beyond f64, where no weighting is meaningful).
+pub fn profile_of(energy: &[[f64; PROFILE_BINS]; 3], dims: [usize; 3]) -> Option<EnergyProfile> {
+    let mut bins = [[0.0f32; PROFILE_BINS]; 3];
+    for d in 0..3 {
+        let total: f64 = energy[d].iter().sum();
+        if !(total > 0.0 && total.is_finite()) {
+            return None;
+        }
+        for b in 0..dims[d].min(PROFILE_BINS) {
+            bins[d][b] = (energy[d][b] / total) as f32;
+        }
+    }
+    Some(EnergyProfile { bins })
 }
 
 /// Transforms the `row` lines of length `m` whose element `r` of line `jx` sits at

@@ -108,7 +108,7 @@ pub fn render_channels(
     }
     let dir = camera.dir;
     let fit_target = (plan.tolerance() * 0.02).max(2e-8);
-    let mut estimate = plan.estimate().plain();
+    let mut estimate = view_estimate(spectra, &DepthCue::None, dir, None);
     let mut kernel_width = plan.kernel().width;
     let mut job = Channels {
         spectra,
@@ -130,18 +130,18 @@ pub fn render_channels(
     };
     match cue {
         DepthCue::None => {
+            estimate = view_estimate(spectra, &cue, dir, None);
             let finish = shading(light, dir, 0.0);
             job.run(plan.axis_tables(), |v, k| finish(*v, k))?;
         }
         DepthCue::Exponential { extinction: r } => {
-            if r > plan.max_extinction() {
-                estimate = plan.exponential_estimate(r, dir)?;
-                check(plan, estimate)?;
-            } else if r > 0.0 {
-                estimate = plan.estimate().cued();
-            }
             let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
             let axes = [axes[0]?, axes[1]?, axes[2]?];
+            estimate = view_estimate(spectra, &cue, dir, Some(&axes));
+            if r > plan.max_extinction() {
+                // Beyond what the plan was chosen for: the view's own estimate decides.
+                check(plan, estimate)?;
+            }
             kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
             let finish = shading(light, dir, r);
             job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
@@ -251,6 +251,19 @@ impl Channels<'_, '_, '_> {
         }
         Ok(())
     }
+}
+
+/// The data-aware estimate of a view, the worst over its channels' energy profiles.
+fn view_estimate(
+    spectra: &[&Spectrum],
+    cue: &DepthCue,
+    dir: [f64; 3],
+    exponential: Option<&[ComplexTable; 3]>,
+) -> f64 {
+    spectra
+        .iter()
+        .map(|s| s.plan().frame_estimate(s.profile(), cue, dir, exponential))
+        .fold(0.0, f64::max)
 }
 
 fn check(plan: &crate::plan::Plan, estimate: f64) -> Result<(), Error> {

@@ -16,12 +16,57 @@ use crate::error::Error;
 use crate::plan::{half_len, Plan};
 use num_complex::Complex32;
 
+/// Bins of the energy profile along each axis.
+pub const PROFILE_BINS: usize = 16;
+
+/// The bin of sample `i` of an axis of `n` samples (each sample its own bin when n is small).
+pub fn bin_of(i: usize, n: usize) -> usize {
+    if n <= PROFILE_BINS {
+        i
+    } else {
+        i * PROFILE_BINS / n
+    }
+}
+
+/// The central sample of bin `b` of an axis of `n` samples.
+pub fn bin_centre(b: usize, n: usize) -> usize {
+    if n <= PROFILE_BINS {
+        b
+    } else {
+        // The samples of bin b are ceil(b n / B) .. ceil((b+1) n / B) - 1.
+        let lo = (b * n).div_ceil(PROFILE_BINS);
+        let hi = ((b + 1) * n).div_ceil(PROFILE_BINS) - 1;
+        (lo + hi) / 2
+    }
+}
+
+/// Where the energy `sum (q - c)^2` of the band-limited part lies along each axis: fractions
+/// per bin, summing to 1 per axis. It makes the error estimate of a view data-aware: the
+/// gridding error varies with position (least at the centre), so a volume whose energy sits
+/// in the middle renders better than one that fills its box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnergyProfile {
+    /// `bins[d][b]`: the fraction of the energy in bin b along axis d.
+    pub bins: [[f32; PROFILE_BINS]; 3],
+}
+
+/// What a spectrum carries besides its data: keep it with stored spectrum data to rebuild the
+/// [`Spectrum`] later with [`Spectrum::from_meta`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpectrumMeta {
+    /// The constant background split off before the transform.
+    pub background: f32,
+    /// The volume's energy profile, if known.
+    pub profile: Option<EnergyProfile>,
+}
+
 /// A spectrum ready for slicing, borrowing its plan and its storage.
 #[derive(Clone, Copy, Debug)]
 pub struct Spectrum<'a> {
     plan: &'a Plan,
     data: &'a [Complex32],
     background: f32,
+    profile: Option<EnergyProfile>,
 }
 
 impl<'a> Spectrum<'a> {
@@ -42,7 +87,42 @@ impl<'a> Spectrum<'a> {
             plan,
             data: &data[..plan.spectrum_len()],
             background,
+            profile: None,
         })
+    }
+
+    /// Rebuilds a spectrum from its data and the [`SpectrumMeta`] of the one prepared.
+    pub fn from_meta(
+        plan: &'a Plan,
+        data: &'a [Complex32],
+        meta: SpectrumMeta,
+    ) -> Result<Spectrum<'a>, Error> {
+        let s = Spectrum::from_parts(plan, data, meta.background)?;
+        Ok(match meta.profile {
+            Some(p) => s.with_profile(p),
+            None => s,
+        })
+    }
+
+    /// The background and profile, to store beside the data.
+    pub fn meta(&self) -> SpectrumMeta {
+        SpectrumMeta {
+            background: self.background,
+            profile: self.profile,
+        }
+    }
+
+    /// The same spectrum with the energy profile of its volume (prepare records it; one kept
+    /// with stored spectra can be reattached).
+    pub fn with_profile(mut self, profile: EnergyProfile) -> Spectrum<'a> {
+        self.profile = Some(profile);
+        self
+    }
+
+    /// The volume's energy profile, when known: what the per-view error estimate weights the
+    /// gridding error with. Without it the estimate assumes the worst position.
+    pub fn profile(&self) -> Option<&EnergyProfile> {
+        self.profile.as_ref()
     }
 
     /// The plan it was prepared with.

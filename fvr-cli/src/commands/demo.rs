@@ -315,7 +315,7 @@ fn render_group(
         Background::BorderMedian,
         crate::progress::Progress::new(false),
     )?;
-    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1).collect();
+    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1.background).collect();
     let spectra = pipeline::spectra(&plan, &prepared)?;
     bar.inc();
     for case in &group.cases {

@@ -78,7 +78,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     let volumes = std::mem::take(&mut emission.volumes);
     let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress())?;
     times.prepare = Some(t.elapsed().as_secs_f64());
-    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1).collect();
+    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1.background).collect();
     let spectra = pipeline::spectra(&plan, &prepared)?;
 
     let t = Instant::now();
