@@ -827,10 +827,35 @@ fn rfft_generic<T: Arith>(input: &[T::Real], output: &mut [T]) -> Result<i32, Ff
             *z = T::pack(*re, *im);
         }
     }
+    Ok(rfft_packed_core(output, n))
+}
+
+/// The r2c transform of `n` reals already packed as `buf[m] = x[2m] + i x[2m+1]`
+/// (`buf.len() == n/2 + 1`, checked by the callers).
+fn rfft_packed_core<T: Arith>(buf: &mut [T], n: usize) -> i32 {
+    let (body, _) = buf.split_at_mut(n / 2);
     let (e, m) = fft_core::<T, false>(body);
     let (k, s, _) = prepare(body, m, G_SPLIT);
-    split_forward(output, n, s);
-    Ok(e + s as i32 - k as i32)
+    split_forward(buf, n, s);
+    e + s as i32 - k as i32
+}
+
+/// Checks the buffer of a packed real transform: `n/2 + 1` elements, `n` a
+/// supported length. Returns `n`.
+fn packed_len<T>(buf: &[T]) -> Result<usize, FftError> {
+    let n = buf.len().saturating_sub(1).saturating_mul(2);
+    check_len(n).map_err(|_| FftError::UnsupportedLength { len: n })?;
+    Ok(n)
+}
+
+fn rfft_packed_generic<T: Arith>(buf: &mut [T]) -> Result<i32, FftError> {
+    let n = packed_len(buf)?;
+    Ok(rfft_packed_core(buf, n))
+}
+
+fn irfft_packed_generic<T: Arith>(buf: &mut [T]) -> Result<i32, FftError> {
+    let n = packed_len(buf)?;
+    Ok(irfft_packed_core(buf, n))
 }
 
 /// `buf` holds `Z[0..half]` (and one spare slot); writes `X[0..=half]`,
@@ -900,24 +925,34 @@ fn irfft_generic<T: Arith>(spectrum: &mut [T], output: &mut [T::Real]) -> Result
             found: spectrum.len(),
         });
     }
-    if let Some(v) = spectrum.first_mut() {
-        *v = v.real_part();
-    }
-    if let Some(v) = spectrum.last_mut() {
-        *v = v.real_part();
-    }
-    let m = absmax_of(spectrum);
-    let (k, s, _) = prepare(spectrum, m, G_SPLIT);
-    split_inverse(spectrum, n, s);
+    let e = irfft_packed_core(spectrum, n);
     let (body, _) = spectrum.split_at_mut(half);
-    let (e, _) = fft_core::<T, true>(body);
     for (z, pair) in body.iter().zip(output.chunks_exact_mut(2)) {
         if let [re, im] = pair {
             (*re, *im) = z.unpack();
         }
     }
+    Ok(e)
+}
+
+/// The c2r transform of the bins `buf[0..=n/2]`, leaving the `n` reals packed
+/// as `buf[m] = x[2m] + i x[2m+1]` (`buf.len() == n/2 + 1`, checked by the
+/// callers).
+fn irfft_packed_core<T: Arith>(buf: &mut [T], n: usize) -> i32 {
+    let half = n / 2;
+    if let Some(v) = buf.first_mut() {
+        *v = v.real_part();
+    }
+    if let Some(v) = buf.last_mut() {
+        *v = v.real_part();
+    }
+    let m = absmax_of(buf);
+    let (k, s, _) = prepare(buf, m, G_SPLIT);
+    split_inverse(buf, n, s);
+    let (body, _) = buf.split_at_mut(half);
+    let (e, _) = fft_core::<T, true>(body);
     // z = IDFT_half(Z) / half, Z = stored * 2^(s - k).
-    Ok(e - half.trailing_zeros() as i32 + s as i32 - k as i32)
+    e - half.trailing_zeros() as i32 + s as i32 - k as i32
 }
 
 // ---------------------------------------------------------------------------
@@ -968,6 +1003,31 @@ pub fn irfft_q31(spectrum: &mut [CQ31], output: &mut [Q31]) -> Result<i32, FftEr
 /// `x[n] = output[n] * 2^e`.
 pub fn irfft_q15(spectrum: &mut [CQ15], output: &mut [Q15]) -> Result<i32, FftError> {
     irfft_generic(spectrum, output)
+}
+
+/// [`rfft_q31`] on reals already packed in place: `buf` holds `N/2 + 1`
+/// elements, the first `N/2` of which are `x[2m] + i x[2m+1]` (the last is
+/// spare); on return it holds the bins `0..=N/2`. Saves the copy when the
+/// caller assembles the input itself (as the renderer's prepare stage does).
+pub fn rfft_packed_q31(buf: &mut [CQ31]) -> Result<i32, FftError> {
+    rfft_packed_generic(buf)
+}
+
+/// [`rfft_q15`] on reals already packed in place (see [`rfft_packed_q31`]).
+pub fn rfft_packed_q15(buf: &mut [CQ15]) -> Result<i32, FftError> {
+    rfft_packed_generic(buf)
+}
+
+/// [`irfft_q31`] leaving its output packed in place: `buf` holds the bins
+/// `0..=N/2` (`N/2 + 1` elements); on return `buf[m] = x[2m] + i x[2m+1]` for
+/// `m < N/2` and the last element is scratch.
+pub fn irfft_packed_q31(buf: &mut [CQ31]) -> Result<i32, FftError> {
+    irfft_packed_generic(buf)
+}
+
+/// [`irfft_q15`] leaving its output packed in place (see [`irfft_packed_q31`]).
+pub fn irfft_packed_q15(buf: &mut [CQ15]) -> Result<i32, FftError> {
+    irfft_packed_generic(buf)
 }
 
 #[cfg(test)]

@@ -40,7 +40,8 @@ pub mod tables;
 mod tests;
 
 pub use fft::{
-    fft_q15, fft_q31, irfft_q15, irfft_q31, rfft_q15, rfft_q31, Direction, FftError, MAX_LEN,
-    MIN_LEN,
+    fft_q15, fft_q31, irfft_packed_q15, irfft_packed_q31, irfft_q15, irfft_q31, rfft_packed_q15,
+    rfft_packed_q31, rfft_q15, rfft_q31, Direction, FftError, MAX_LEN, MIN_LEN,
 };
 pub use q::{CQ15, CQ31, Q15, Q31};
+pub use tables::cis_q31;

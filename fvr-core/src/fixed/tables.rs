@@ -76,3 +76,45 @@ pub const fn q15_from_q31(v: i32) -> i16 {
         r as i16
     }
 }
+
+/// `(cos, sin)` of the angle `2 pi phase / 2^32` in Q1.31 (each saturated to
+/// `i32::MAX` at exactly 1), for any `phase` (a fraction of a turn in Q0.32).
+///
+/// Integer only: the quarter-wave table gives the nearest multiple `a` of
+/// `2 pi / 4096` below the angle, and the remainder `b < 2 pi / 4096` is
+/// rotated in with `cos b = 1 - b^2/2 + b^4/24`, `sin b = b - b^3/6` in Q2.62
+/// (truncation below `2^-40`). Every result is within `2^-31` of the exact
+/// value (the tests check all table steps and random phases against `f64`).
+/// This is what the renderer's fixed-point paths build their phase tables
+/// with: no float and no libm.
+pub fn cis_q31(phase: u32) -> (i32, i32) {
+    let idx = (phase >> 20) as usize;
+    let r = (phase & 0xF_FFFF) as i128;
+    let q = idx & (QUARTER - 1);
+    // The stored 1.0 is saturated to 2^31 - 1; the rotation uses the exact 2^31.
+    let c0 = if q == 0 {
+        1i128 << 31
+    } else {
+        QUARTER_SIN_Q31[QUARTER - q] as i128
+    };
+    let s0 = QUARTER_SIN_Q31[q] as i128;
+    let (c, s) = match (idx / QUARTER) & 3 {
+        0 => (c0, s0),
+        1 => (-s0, c0),
+        2 => (-c0, -s0),
+        _ => (s0, -c0),
+    };
+    let sat = |v: i128| v.clamp(i32::MIN as i128, i32::MAX as i128) as i32;
+    if r == 0 {
+        return (sat(c), sat(s));
+    }
+    // b = 2 pi r / 2^32 in Q2.62.
+    let b = (PI_Q62 * r) >> 31;
+    let b2 = (b * b) >> 62;
+    let one = 1i128 << 62;
+    let cb = one - b2 / 2 + ((b2 * b2) >> 62) / 24;
+    let sb = b - ((b2 * b) >> 62) / 6;
+    // Q1.31 x Q2.62 -> Q3.93, rounded to Q1.31.
+    let round = |v: i128| sat((v + (1i128 << 61)) >> 62);
+    (round(c * cb - s * sb), round(s * cb + c * sb))
+}

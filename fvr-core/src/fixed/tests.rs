@@ -842,3 +842,26 @@ fn exponent_applies_to_values() {
     assert_eq!(c[0].to_f32_exp(e), (0.5 / 16.0, 0.0));
     assert_eq!(c[5].to_f32_exp(e), (0.5 / 16.0, 0.0));
 }
+
+#[test]
+fn cis_matches_f64_everywhere() {
+    use super::tables::cis_q31;
+    let one = 2f64.powi(31);
+    let mut rng = Rng(77);
+    let mut worst = 0.0f64;
+    for i in 0..20000u64 {
+        let phase = if i < 4096 {
+            (i as u32) << 20
+        } else {
+            rng.next() as u32
+        };
+        let (c, s) = cis_q31(phase);
+        let a = 2.0 * core::f64::consts::PI * phase as f64 / 2f64.powi(32);
+        let (wc, ws) = (
+            (a.cos() * one).min(i32::MAX as f64),
+            (a.sin() * one).min(i32::MAX as f64),
+        );
+        worst = worst.max((c as f64 - wc).abs()).max((s as f64 - ws).abs());
+    }
+    assert!(worst <= 1.0, "worst error {worst} LSB");
+}
