@@ -112,6 +112,12 @@ pub enum Error {
         /// Its column.
         col: usize,
     },
+    /// The request is valid but not supported by this path (e.g. a depth cue or shading the
+    /// fixed-point renderer does not implement).
+    Unsupported {
+        /// What is not supported.
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for Error {
@@ -178,6 +184,7 @@ impl fmt::Display for Error {
                 f,
                 "rows {start}..{end} are not a range within an image of height {height}"
             ),
+            Error::Unsupported { what } => write!(f, "not supported: {what}"),
             Error::ImageOverflow { row, col } => write!(
                 f,
                 "pixel ({row}, {col}) overflows f32: the extinction is too strong for this volume"

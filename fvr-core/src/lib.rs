@@ -31,6 +31,7 @@ pub mod plan;
 pub mod prepare;
 pub mod raycast;
 pub mod render;
+pub mod sample;
 pub mod scene;
 pub mod slice;
 pub mod spectrum;
@@ -39,7 +40,13 @@ pub use camera::{Camera, ImageSize, View};
 pub use cue::{DepthCue, Light};
 pub use error::Error;
 pub use kernel::{KernelFamily, KernelShape};
-pub use plan::{ErrorEstimate, KernelChoice, Memory, Plan, PlanRequest};
-pub use prepare::{prepare, Background};
-pub use render::{render, render_channels, render_plain, Frame, FrameReport};
+pub use plan::{
+    ErrorEstimate, KernelChoice, Memory, Plan, PlanRequest, F32_FLOOR, Q15_FLOOR, Q31_FLOOR,
+};
+pub use prepare::{prepare, prepare_as, Background};
+pub use render::{
+    pixels_to_f32, render, render_as, render_channels, render_channels_as, render_plain, Format,
+    Frame, FrameReport, Rendered,
+};
+pub use sample::{Precision, Sample, Voxel};
 pub use spectrum::Spectrum;

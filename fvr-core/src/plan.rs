@@ -23,6 +23,7 @@ use crate::kernel::least_squares::AxisSystem;
 use crate::kernel::table::{KernelTable, MAX_WIDTH};
 use crate::kernel::view::ComplexTable;
 use crate::kernel::{KernelFamily, KernelShape};
+use crate::sample::Precision;
 use num_complex::Complex64;
 
 /// The default tolerance (relative L2 error of the image).
@@ -31,6 +32,20 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 pub const DEFAULT_SIGMA: f64 = 2.0;
 /// The f32 roundoff floor of the whole pipeline, relative L2 (measured; see the README).
 pub const F32_FLOOR: f64 = 2.5e-7;
+/// The Q31 roundoff floor of a plain view, relative L2 (measured, worst over the fixed-point
+/// accuracy tests; see `docs/firmware.md`).
+pub const Q31_FLOOR: f64 = 3e-7;
+/// The Q15 roundoff floor of a plain view (see [`Q31_FLOOR`]).
+pub const Q15_FLOOR: f64 = 7e-4;
+
+/// The roundoff floor of a sample format.
+pub const fn floor_of(precision: Precision) -> f64 {
+    match precision {
+        Precision::F32 => F32_FLOOR,
+        Precision::Q31 => Q31_FLOOR,
+        Precision::Q15 => Q15_FLOOR,
+    }
+}
 
 /// Which kernel the planner may use.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,43 +144,63 @@ impl ErrorEstimate {
     }
 }
 
-/// Exact buffer sizes for a configuration, in elements and bytes.
+/// Exact buffer sizes for a configuration, in elements and bytes. The element types are the
+/// sample format's ([`crate::Sample`]): f32 `Complex32` / `f32`; Q31 `CQ31` / `Q31`; Q15 `CQ15`
+/// spectrum and prepare scratch, `CQ31` workspace, `Q15` image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Memory {
-    /// Spectrum length in complex f32 elements.
+    /// Spectrum length in complex elements.
     pub spectrum: usize,
-    /// Scratch for `prepare`, in complex f32 elements.
+    /// Scratch for `prepare`, in complex (spectrum) elements.
     pub prepare_scratch: usize,
-    /// Per-view workspace for `render`, in complex f32 elements.
+    /// Per-view workspace for `render`, in complex (workspace) elements.
     pub workspace: usize,
-    /// Image length in f32 elements.
+    /// Image length in pixels.
     pub image: usize,
+    /// The sample format the sizes are for.
+    pub precision: Precision,
 }
 
 impl Memory {
+    /// The sizes of `dims` at oversampling `sigma` for images of `size` (any view) in
+    /// `precision`, in `const` context (what [`Plan::memory_as`] returns for that plan).
+    pub const fn of(dims: [usize; 3], sigma: f64, size: ImageSize, precision: Precision) -> Memory {
+        Memory {
+            spectrum: spectrum_len_for(dims, sigma),
+            prepare_scratch: prepare_scratch_len_in(dims, sigma, precision),
+            workspace: workspace_len_in(dims, size, precision),
+            image: size.width * size.height,
+            precision,
+        }
+    }
     /// Bytes of the spectrum.
-    pub fn spectrum_bytes(&self) -> usize {
-        self.spectrum * 8
+    pub const fn spectrum_bytes(&self) -> usize {
+        self.spectrum * self.precision.spectrum_element_bytes()
     }
     /// Bytes of the prepare scratch.
-    pub fn prepare_scratch_bytes(&self) -> usize {
-        self.prepare_scratch * 8
+    pub const fn prepare_scratch_bytes(&self) -> usize {
+        self.prepare_scratch * self.precision.spectrum_element_bytes()
     }
     /// Bytes of the render workspace.
-    pub fn workspace_bytes(&self) -> usize {
-        self.workspace * 8
+    pub const fn workspace_bytes(&self) -> usize {
+        self.workspace * self.precision.workspace_element_bytes()
     }
     /// Bytes of the image.
-    pub fn image_bytes(&self) -> usize {
-        self.image * 4
+    pub const fn image_bytes(&self) -> usize {
+        self.image * self.precision.pixel_bytes()
     }
     /// Everything at once (prepare scratch and render workspace are needed at different times
     /// but are counted separately here).
-    pub fn total_bytes(&self) -> usize {
+    pub const fn total_bytes(&self) -> usize {
         self.spectrum_bytes()
             + self.prepare_scratch_bytes()
             + self.workspace_bytes()
             + self.image_bytes()
+    }
+    /// What rendering needs once the spectrum is prepared: spectrum, workspace and image
+    /// (the prepare scratch can be reused or dropped).
+    pub const fn render_bytes(&self) -> usize {
+        self.spectrum_bytes() + self.workspace_bytes() + self.image_bytes()
     }
 }
 
@@ -188,6 +223,9 @@ pub struct Plan {
     tolerance: f64,
     max_extinction: f64,
     best_effort: bool,
+    /// The roundoff floor of the format the plan is for.
+    floor: f64,
+    precision: Precision,
 }
 
 /// Columns stored per row of the Hermitian half spectrum.
@@ -196,8 +234,21 @@ pub(crate) const fn half_len(mx: usize) -> usize {
 }
 
 impl Plan {
-    /// Plans for a volume of `dims = [nx, ny, nz]`.
+    /// Plans for a volume of `dims = [nx, ny, nz]` rendered in f32.
     pub fn new(dims: [usize; 3], request: &PlanRequest) -> Result<Plan, Error> {
+        Plan::new_as(dims, request, Precision::F32)
+    }
+
+    /// Plans for a volume rendered in `precision`: the estimates carry that format's roundoff
+    /// floor ([`floor_of`]), so the kernel is chosen to leave room for it and a tolerance below
+    /// the floor is [`Error::ToleranceUnreachable`] (unless best effort). Any plan can serve
+    /// any format; this one's estimates are right for `precision`.
+    pub fn new_as(
+        dims: [usize; 3],
+        request: &PlanRequest,
+        precision: Precision,
+    ) -> Result<Plan, Error> {
+        let floor = floor_of(precision);
         let eps = request.tolerance;
         if !(eps.is_finite() && eps > 0.0 && eps < 1.0) {
             return Err(Error::InvalidTolerance(eps));
@@ -283,6 +334,8 @@ impl Plan {
                 tolerance: eps,
                 max_extinction: r_max,
                 best_effort: request.best_effort,
+                floor,
+                precision,
             };
             plan.estimate = plan.estimate_errors()?;
             if weights == Weights::Kernel && r_max > 0.0 {
@@ -407,8 +460,34 @@ impl Plan {
             shifted[d] = self.shifted_axis_error(d, r * dir[d], fit_target)?;
         }
         let kernel = combine_oblique(&shifted).max(combine_aligned(&shifted));
-        let roundoff = F32_FLOOR * amplification(&shifted, &plain);
+        let roundoff = self.floor * amplification(&shifted, &plain);
         Ok(libm::sqrt(kernel * kernel + roundoff * roundoff))
+    }
+
+    /// How much more the roundoff of a view cued with extinction `r` along `dir` is amplified
+    /// than a plain view's (the cued weights cancel more): the factor the f32 floor of
+    /// [`Plan::exponential_estimate`] carries, and the fixed-point renderer scales its floors
+    /// with. For `r <= max_extinction` the plan's worst case is
+    /// `estimate().cue_roundoff / floor`.
+    pub fn exponential_amplification(&self, r: f64, dir: [f64; 3]) -> Result<f64, Error> {
+        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let mut shifted = [AxisError::default(); 3];
+        let mut plain = [AxisError::default(); 3];
+        for d in 0..3 {
+            plain[d] = self.axis_error(d);
+            shifted[d] = self.shifted_axis_error(d, r * dir[d], fit_target)?;
+        }
+        Ok(amplification(&shifted, &plain))
+    }
+
+    /// The sample format the plan's estimates are for ([`Plan::new_as`]).
+    pub fn precision(&self) -> Precision {
+        self.precision
+    }
+
+    /// The roundoff floor in the plan's estimates (its format's).
+    pub fn floor(&self) -> f64 {
+        self.floor
     }
 
     /// The deapodization the spectrum is prepared with.
@@ -506,7 +585,7 @@ impl Plan {
     /// the kernel budget if that is larger (the three axes' errors add at worst linearly).
     fn axis_budget(&self, d: usize) -> f64 {
         let plain = self.axis_error(d);
-        let cue_floor = F32_FLOOR * 2.0;
+        let cue_floor = self.floor * 2.0;
         let budget = libm::sqrt((self.tolerance * self.tolerance - cue_floor * cue_floor).max(0.0));
         plain.worst().max(budget * self.cue_share)
     }
@@ -666,9 +745,9 @@ impl Plan {
         let kernel = combine_oblique(&plain).max(combine_aligned(&plain));
         Ok(ErrorEstimate {
             kernel,
-            roundoff: F32_FLOOR,
+            roundoff: self.floor,
             cue_kernel: kernel,
-            cue_roundoff: F32_FLOOR,
+            cue_roundoff: self.floor,
         })
     }
 
@@ -718,7 +797,7 @@ impl Plan {
             amp = amp.max(amplification(&one, &plain));
         }
         self.estimate.cue_kernel = worst;
-        self.estimate.cue_roundoff = F32_FLOOR * amp;
+        self.estimate.cue_roundoff = self.floor * amp;
         Ok(())
     }
 
@@ -732,25 +811,46 @@ impl Plan {
         crate::prepare::scratch_len(self.dims, self.grid)
     }
 
+    /// Scratch length for [`crate::prepare_as`] in `precision`, in spectrum elements.
+    pub fn prepare_scratch_len_as(&self, precision: Precision) -> usize {
+        crate::prepare::scratch_len_as(self.dims, self.grid, precision)
+    }
+
     /// Exact memory for rendering one image of `size` from the worst-case view (what static
     /// placement needs). Use [`Plan::memory_for_view`] for one known view.
     pub fn memory(&self, size: ImageSize) -> Memory {
+        self.memory_as(size, Precision::F32)
+    }
+
+    /// [`Plan::memory`] in `precision`.
+    pub fn memory_as(&self, size: ImageSize, precision: Precision) -> Memory {
         let [lu, lv] = worst_slice_grid(self.dims, size);
-        self.memory_with(size, lu, lv)
+        self.memory_with(size, lu, lv, precision)
     }
 
     /// Exact memory for rendering `view` at `size`.
     pub fn memory_for_view(&self, view: &View, size: ImageSize) -> Result<Memory, Error> {
-        let cam = Camera::new(view, size, self.dims)?;
-        Ok(self.memory_with(size, cam.lu, cam.lv))
+        self.memory_for_view_as(view, size, Precision::F32)
     }
 
-    fn memory_with(&self, size: ImageSize, lu: usize, lv: usize) -> Memory {
+    /// [`Plan::memory_for_view`] in `precision`.
+    pub fn memory_for_view_as(
+        &self,
+        view: &View,
+        size: ImageSize,
+        precision: Precision,
+    ) -> Result<Memory, Error> {
+        let cam = Camera::new(view, size, self.dims)?;
+        Ok(self.memory_with(size, cam.lu, cam.lv, precision))
+    }
+
+    fn memory_with(&self, size: ImageSize, lu: usize, lv: usize, precision: Precision) -> Memory {
         Memory {
             spectrum: self.spectrum_len(),
-            prepare_scratch: self.prepare_scratch_len(),
-            workspace: crate::image::workspace_len(lu, lv),
+            prepare_scratch: self.prepare_scratch_len_as(precision),
+            workspace: crate::image::workspace_len_as(lu, lv, precision),
             image: size.width * size.height,
+            precision,
         }
     }
 }
@@ -792,8 +892,23 @@ pub const fn prepare_scratch_len_for(dims: [usize; 3], sigma: f64) -> usize {
 /// The render workspace for any view of `dims` at `size` ([`Plan::memory`]'s worst case), in
 /// `const` context.
 pub const fn workspace_len_for(dims: [usize; 3], size: ImageSize) -> usize {
+    workspace_len_in(dims, size, Precision::F32)
+}
+
+/// [`prepare_scratch_len_for`] in `precision` (spectrum elements), in `const` context.
+pub const fn prepare_scratch_len_in(dims: [usize; 3], sigma: f64, precision: Precision) -> usize {
+    let g = [
+        grid_len_for(dims[0], sigma),
+        grid_len_for(dims[1], sigma),
+        grid_len_for(dims[2], sigma),
+    ];
+    crate::prepare::scratch_len_as(dims, g, precision)
+}
+
+/// [`workspace_len_for`] in `precision` (workspace elements), in `const` context.
+pub const fn workspace_len_in(dims: [usize; 3], size: ImageSize, precision: Precision) -> usize {
     let [lu, lv] = worst_slice_grid(dims, size);
-    crate::image::workspace_len(lu, lv)
+    crate::image::workspace_len_as(lu, lv, precision)
 }
 
 /// The largest slice grid any view of `dims` at `size` can need: the box's diagonal bounds every
@@ -1086,6 +1201,9 @@ mod tests {
                     height: 9,
                 };
                 assert_eq!(workspace_len_for(dims, size), plan.memory(size).workspace);
+                for p in Precision::ALL {
+                    assert_eq!(Memory::of(dims, sigma, size, p), plan.memory_as(size, p));
+                }
             }
         }
     }

@@ -15,10 +15,19 @@
 //!
 //! The transform runs along x (real to complex), then y, then z, skipping the lines that are
 //! known to be zero padding.
+//!
+//! One driver serves every sample format ([`Sample`]): [`prepare`] is the f32 path,
+//! [`prepare_as`] any format and any [`Voxel`] type. In the fixed-point formats every line
+//! carries its own block exponent: the x rows are normalised to full scale one by one, a line
+//! of the next axis is gathered by aligning its elements to their largest exponent (rounding
+//! right shifts), and the spectrum is aligned to one exponent at the end. So a faint region
+//! keeps its precision until it meets a stronger one, and nothing is divided by N on the way
+//! (the FFTs' block exponents carry the growth). See [`crate::sample`] for the Q formats.
 
 use crate::error::{Buffer, Error};
-use crate::fft;
+use crate::fft::{self, UnsupportedLength};
 use crate::plan::{half_len, Plan};
+use crate::sample::{bit_len, f32_parts, Centre, InputScale, Precision, Sample, Voxel, ZERO_EXP};
 use crate::spectrum::Spectrum;
 use num_complex::Complex32;
 
@@ -39,10 +48,14 @@ struct ScratchLayout {
     twiddle: usize,
     deapod: [usize; 3],
     phase: [usize; 3],
+    /// Fixed point: exponents of the x rows, then of the z lines.
+    exps_a: usize,
+    /// Fixed point: exponents of the y lines.
+    exps_b: usize,
     total: usize,
 }
 
-const fn layout(dims: [usize; 3], grid: [usize; 3]) -> ScratchLayout {
+const fn layout(dims: [usize; 3], grid: [usize; 3], precision: Precision) -> ScratchLayout {
     let mut max_m = grid[0];
     if grid[1] > max_m {
         max_m = grid[1];
@@ -51,22 +64,51 @@ const fn layout(dims: [usize; 3], grid: [usize; 3]) -> ScratchLayout {
         max_m = grid[2];
     }
     let line = BLOCK * max_m;
-    let twiddle = grid[0] / 2;
+    let fixed = precision.is_fixed();
+    let twiddle = if fixed { 0 } else { grid[0] / 2 };
     let deapod = dims;
-    let phase = [half_len(grid[0]), grid[1], grid[2]];
-    let total = line + twiddle + dims[0] + dims[1] + dims[2] + phase[0] + phase[1] + phase[2];
+    let row = half_len(grid[0]);
+    let phase = [row, grid[1], grid[2]];
+    let (exps_a, exps_b) = if fixed {
+        let xa = dims[1] * dims[2];
+        let za = grid[1] * row;
+        (if xa > za { xa } else { za }, dims[2] * row)
+    } else {
+        (0, 0)
+    };
+    let total = line
+        + twiddle
+        + dims[0]
+        + dims[1]
+        + dims[2]
+        + phase[0]
+        + phase[1]
+        + phase[2]
+        + exps_a
+        + exps_b;
     ScratchLayout {
         line,
         twiddle,
         deapod,
         phase,
+        exps_a,
+        exps_b,
         total,
     }
 }
 
-/// Scratch length `prepare` needs, in complex elements.
+/// Scratch length the f32 `prepare` needs, in complex elements.
 pub(crate) const fn scratch_len(dims: [usize; 3], grid: [usize; 3]) -> usize {
-    layout(dims, grid).total
+    layout(dims, grid, Precision::F32).total
+}
+
+/// Scratch length `prepare_as` needs for `precision`, in spectrum elements.
+pub(crate) const fn scratch_len_as(
+    dims: [usize; 3],
+    grid: [usize; 3],
+    precision: Precision,
+) -> usize {
+    layout(dims, grid, precision).total
 }
 
 /// Prepares the spectrum of `volume` (x fastest, `nx * ny * nz` samples) for `plan`.
@@ -77,6 +119,25 @@ pub fn prepare<'a>(
     spectrum: &'a mut [Complex32],
     scratch: &mut [Complex32],
 ) -> Result<Spectrum<'a>, Error> {
+    prepare_as::<f32, f32>(plan, volume, background, spectrum, scratch)
+}
+
+/// Prepares the spectrum of `volume` in the sample format `S` (`f32`, [`crate::fixed::Q31`] or
+/// [`crate::fixed::Q15`]) from samples of any [`Voxel`] type (`f32`, `u8`, `i8`, `u16`, `i16`,
+/// `i32`).
+///
+/// `spectrum` needs [`Plan::spectrum_len`] elements and `scratch`
+/// [`Plan::prepare_scratch_len_as`] (both of `S::Spec`). For the fixed-point formats the result
+/// carries its block exponent ([`Spectrum::exponent`]); integer volumes are centred and
+/// normalised without floating point, f32 volumes are converted once at the boundary (after
+/// subtracting the background, scaled so that the largest `|v - c|` reaches full scale).
+pub fn prepare_as<'a, S: Sample, V: Voxel>(
+    plan: &'a Plan,
+    volume: &[V],
+    background: Background,
+    spectrum: &'a mut [S::Spec],
+    scratch: &mut [S::Spec],
+) -> Result<Spectrum<'a, S>, Error> {
     let dims = plan.dims();
     let grid = plan.grid();
     let [nx, ny, nz] = dims;
@@ -96,7 +157,7 @@ pub fn prepare<'a>(
             got: spectrum.len(),
         });
     }
-    let lay = layout(dims, grid);
+    let lay = layout(dims, grid, S::PRECISION);
     if scratch.len() < lay.total {
         return Err(Error::BufferSize {
             buffer: Buffer::PrepareScratch,
@@ -108,10 +169,22 @@ pub fn prepare<'a>(
         return Err(Error::NonFiniteSample { index });
     }
     let spectrum = &mut spectrum[..slen];
-    let c = match background {
-        Background::Value(c) if c.is_finite() => c,
-        Background::Value(_) => return Err(Error::InvalidBackground),
-        Background::BorderMedian => border_median(volume, dims, spectrum),
+    let centre = match background {
+        Background::Value(c) if !c.is_finite() => return Err(Error::InvalidBackground),
+        Background::Value(c) if V::INTEGER && S::BLOCK_FLOAT => {
+            if libm::fabsf(c) > (1u64 << 40) as f32 {
+                return Err(Error::InvalidBackground);
+            }
+            Centre::of_fixed(libm::round(c as f64 * 256.0) as i64)
+        }
+        Background::Value(c) => Centre::of_f32(c),
+        Background::BorderMedian => {
+            S::border_median(volume, dims, spectrum).ok_or(Error::BufferSize {
+                buffer: Buffer::Spectrum,
+                needed: count,
+                got: spectrum.len(),
+            })?
+        }
     };
 
     let (line, rest) = scratch.split_at_mut(lay.line);
@@ -121,49 +194,49 @@ pub fn prepare<'a>(
     let (dz, rest) = rest.split_at_mut(lay.deapod[2]);
     let (px, rest) = rest.split_at_mut(lay.phase[0]);
     let (py, rest) = rest.split_at_mut(lay.phase[1]);
-    let (pz, _) = rest.split_at_mut(lay.phase[2]);
+    let (pz, rest) = rest.split_at_mut(lay.phase[2]);
+    let (exps_a, rest) = rest.split_at_mut(lay.exps_a);
+    let (exps_b, _) = rest.split_at_mut(lay.exps_b);
 
     let deapod = plan.deapodization();
     for (d, table) in [&mut *dx, &mut *dy, &mut *dz].into_iter().enumerate() {
         let centre = (dims[d] as f64 - 1.0) * 0.5;
         for (i, v) in table.iter_mut().enumerate() {
-            let f = deapod.factor((i as f64 - centre) / grid[d] as f64);
-            *v = Complex32::new(f as f32, 0.0);
+            *v = S::deapod_entry(deapod.factor((i as f64 - centre) / grid[d] as f64));
         }
     }
-    centring_phase(px, grid[0], dims[0], false);
-    centring_phase(py, grid[1], dims[1], true);
-    centring_phase(pz, grid[2], dims[2], true);
-    fft::twiddles(grid[0], twiddle);
+    centring_phase::<S>(px, grid[0], dims[0], false);
+    centring_phase::<S>(py, grid[1], dims[1], true);
+    centring_phase::<S>(pz, grid[2], dims[2], true);
+    if S::TWIDDLES {
+        S::twiddles(grid[0], twiddle);
+    }
+    let scale = input_scale::<S, V>(volume, centre, dx);
 
-    spectrum.fill(Complex32::new(0.0, 0.0));
+    spectrum.fill(S::SPEC_ZERO);
     let row = half_len(grid[0]);
     let [mx, my, mz] = grid;
-    let packed = &mut line[..mx / 2];
     let fft_err = |_| Error::GridTooLarge {
         needed: mx.max(my).max(mz),
         max: fft::MAX_LEN,
     };
+    let exp_at = |e: &[S::Spec], i: usize| S::exp_of_spec(e[i]);
 
     // x: real to complex, only for rows that hold samples.
     for iz in 0..nz {
         for iy in 0..ny {
-            let scale = dy[iy].re * dz[iz].re;
             let src = &volume[(iz * ny + iy) * nx..][..nx];
-            let sample = |i: usize| {
-                if i < nx {
-                    (src[i] - c) * dx[i].re * scale
-                } else {
-                    0.0
-                }
-            };
-            for (m, p) in packed.iter_mut().enumerate() {
-                *p = Complex32::new(sample(2 * m), sample(2 * m + 1));
-            }
+            let e_row = S::pack_row(src, &scale, dx, dy[iy], dz[iz], &mut line[..mx / 2]);
             let out = &mut spectrum[(iz * my + iy) * row..][..row];
-            fft::real_forward(packed, twiddle, out).map_err(fft_err)?;
-            for (o, p) in out.iter_mut().zip(px.iter()) {
-                *o *= *p;
+            let e = if e_row == ZERO_EXP {
+                ZERO_EXP
+            } else {
+                let e_fft = S::rfft(line, twiddle, out).map_err(fft_err)?;
+                let extra = S::rotate(out, px);
+                e_row + e_fft + extra - S::normalise(out)
+            };
+            if S::BLOCK_FLOAT {
+                exps_a[iz * ny + iy] = S::exp_to_spec(e);
             }
         }
     }
@@ -171,51 +244,155 @@ pub fn prepare<'a>(
     // y: only planes that hold samples; rows at or beyond ny are still zero.
     for iz in 0..nz {
         let plane = iz * my * row;
-        transform_lines(spectrum, line, row, my, ny, py, |r, jx| {
-            plane + r * row + jx
-        })
+        let (src, dst) = (&*exps_a, &mut *exps_b);
+        transform_lines::<S>(
+            spectrum,
+            line,
+            row,
+            my,
+            ny,
+            py,
+            |r, jx| plane + r * row + jx,
+            |r, _| exp_at(src, iz * ny + r),
+            |jx, e| dst[iz * row + jx] = S::exp_to_spec(e),
+        )
         .map_err(fft_err)?;
     }
     // z: every (jy, jx) line; planes at or beyond nz are still zero.
     for jy in 0..my {
-        transform_lines(spectrum, line, row, mz, nz, pz, |r, jx| {
-            (r * my + jy) * row + jx
-        })
+        let (src, dst) = (&*exps_b, &mut *exps_a);
+        transform_lines::<S>(
+            spectrum,
+            line,
+            row,
+            mz,
+            nz,
+            pz,
+            |r, jx| (r * my + jy) * row + jx,
+            |r, jx| exp_at(src, r * row + jx),
+            |jx, e| dst[jy * row + jx] = S::exp_to_spec(e),
+        )
         .map_err(fft_err)?;
     }
-    Spectrum::from_parts(plan, &*spectrum, c)
+
+    // One block exponent: align every (jy, jx) line to the largest.
+    let mut exponent = 0;
+    if S::BLOCK_FLOAT {
+        let lines = &exps_a[..my * row];
+        let top = lines
+            .iter()
+            .map(|&e| S::exp_of_spec(e))
+            .max()
+            .unwrap_or(ZERO_EXP);
+        if top != ZERO_EXP {
+            exponent = top;
+            for (i, v) in spectrum.iter_mut().enumerate() {
+                let e = S::exp_of_spec(lines[i % (my * row)]);
+                if e < top {
+                    *v = S::shr(*v, (top - e) as u32);
+                }
+            }
+        }
+    }
+    Spectrum::assemble(plan, &*spectrum, centre, exponent)
+}
+
+/// The normalisation of the fixed-point path: the codes `n` of the centred samples have their
+/// largest magnitude in `[2^30, 2^31)`.
+fn input_scale<S: Sample, V: Voxel>(volume: &[V], centre: Centre, dx: &[S::Spec]) -> InputScale {
+    // Integer volumes in a fixed format are centred in 1/256 units (`Centre::of_fixed`).
+    let c_fix = if V::INTEGER && S::BLOCK_FLOAT {
+        centre.mantissa
+    } else {
+        0
+    };
+    let mut scale = InputScale {
+        centre,
+        c_fix,
+        shift: 0,
+        exp: 0,
+        kx_max: dx.iter().map(|&e| S::deapod_exp(e)).max().unwrap_or(0),
+    };
+    if !S::BLOCK_FLOAT {
+        return scale;
+    }
+    if V::INTEGER {
+        let max = volume
+            .iter()
+            .map(|v| ((v.to_i64() << crate::sample::VOXEL_FRAC) - c_fix).unsigned_abs())
+            .max()
+            .unwrap_or(0);
+        scale.shift = if max == 0 { 0 } else { bit_len(max) - 31 };
+        scale.exp = scale.shift - crate::sample::VOXEL_FRAC as i32;
+    } else {
+        let max = volume
+            .iter()
+            .map(|v| libm::fabsf(v.to_f32() - centre.value))
+            .fold(0.0f32, f32::max);
+        if max > 0.0 && max.is_finite() {
+            let (m, e) = f32_parts(max);
+            scale.shift = bit_len(m.unsigned_abs()) + e - 31;
+        }
+        scale.exp = scale.shift;
+    }
+    scale
 }
 
 /// Transforms the `row` lines of length `m` whose element `r` of line `jx` sits at
 /// `at(r, jx)`, in blocks of [`BLOCK`] lines, multiplying by `phase`. Only the first `filled`
-/// elements of each line can be non-zero.
-fn transform_lines(
-    spectrum: &mut [Complex32],
-    line: &mut [Complex32],
+/// elements of each line can be non-zero. Fixed point: element `r` of line `jx` has the
+/// exponent `src_exp(r, jx)`; the line is gathered aligned to the largest, and its exponent
+/// after the transform goes to `out_exp(jx, e)`.
+#[allow(clippy::too_many_arguments)]
+fn transform_lines<S: Sample>(
+    spectrum: &mut [S::Spec],
+    line: &mut [S::Spec],
     row: usize,
     m: usize,
     filled: usize,
-    phase: &[Complex32],
+    phase: &[S::Spec],
     at: impl Fn(usize, usize) -> usize,
-) -> Result<(), fft::UnsupportedLength> {
+    src_exp: impl Fn(usize, usize) -> i32,
+    mut out_exp: impl FnMut(usize, i32),
+) -> Result<(), UnsupportedLength> {
     let mut jx = 0;
     while jx < row {
         let block = BLOCK.min(row - jx);
         for b in 0..block {
             let l = &mut line[b * m..][..m];
+            let top = if S::BLOCK_FLOAT {
+                (0..filled)
+                    .map(|r| src_exp(r, jx + b))
+                    .max()
+                    .unwrap_or(ZERO_EXP)
+            } else {
+                0
+            };
+            if top == ZERO_EXP {
+                l.fill(S::SPEC_ZERO);
+                out_exp(jx + b, ZERO_EXP);
+                continue;
+            }
             for (r, v) in l.iter_mut().enumerate() {
-                *v = if r < filled {
-                    spectrum[at(r, jx + b)]
+                *v = if r >= filled {
+                    S::SPEC_ZERO
+                } else if S::BLOCK_FLOAT {
+                    S::shr(spectrum[at(r, jx + b)], (top - src_exp(r, jx + b)) as u32)
                 } else {
-                    Complex32::new(0.0, 0.0)
+                    spectrum[at(r, jx + b)]
                 };
             }
-            fft::forward(l)?;
+            let e = S::fft(l)?;
+            let extra = S::rotate(l, phase);
+            if S::BLOCK_FLOAT {
+                let up = S::normalise(l);
+                out_exp(jx + b, top + e + extra - up);
+            }
         }
         for r in 0..m {
             let base = at(r, jx);
             for b in 0..block {
-                spectrum[base + b] = line[b * m + r] * phase[r];
+                spectrum[base + b] = line[b * m + r];
             }
         }
         jx += block;
@@ -225,161 +402,22 @@ fn transform_lines(
 
 /// `phase[r] = exp(2 pi i f c / m)` with `c = (n - 1)/2` and f the frequency of index r
 /// (`r - m` from `m/2` on when `signed`, the y and z layout; plain `r` for the x half).
-fn centring_phase(phase: &mut [Complex32], m: usize, n: usize, signed: bool) {
-    let c = (n as f64 - 1.0) * 0.5;
+fn centring_phase<S: Sample>(phase: &mut [S::Spec], m: usize, n: usize, signed: bool) {
     for (r, p) in phase.iter_mut().enumerate() {
         let f = if signed && r >= m / 2 {
-            r as f64 - m as f64
+            r as i64 - m as i64
         } else {
-            r as f64
+            r as i64
         };
-        let (s, co) = libm::sincos(2.0 * core::f64::consts::PI * f * c / m as f64);
-        *p = Complex32::new(co as f32, s as f32);
+        *p = S::centring_phase(f, n, m);
     }
-}
-
-/// The median of the border voxels (any index at 0 or n-1), using `store` as scratch.
-fn border_median(volume: &[f32], dims: [usize; 3], store: &mut [Complex32]) -> f32 {
-    let [nx, ny, nz] = dims;
-    let mut n = 0usize;
-    let mut push = |v: f32, store: &mut [Complex32]| {
-        set(store, n, v);
-        n += 1;
-    };
-    for iz in 0..nz {
-        for iy in 0..ny {
-            let row = &volume[(iz * ny + iy) * nx..][..nx];
-            if iz == 0 || iz == nz - 1 || iy == 0 || iy == ny - 1 {
-                for &v in row {
-                    push(v, store);
-                }
-            } else {
-                push(row[0], store);
-                if nx > 1 {
-                    push(row[nx - 1], store);
-                }
-            }
-        }
-    }
-    let lower = select(store, n, (n - 1) / 2);
-    if n % 2 == 1 {
-        lower
-    } else {
-        // The upper middle is the smallest value above the selected position.
-        let upper = (n / 2..n)
-            .map(|i| get(store, i))
-            .fold(f32::INFINITY, f32::min);
-        0.5 * (lower + upper)
-    }
-}
-
-/// f32 element i of a complex slice viewed as interleaved reals.
-fn get(s: &[Complex32], i: usize) -> f32 {
-    let c = s[i / 2];
-    if i.is_multiple_of(2) {
-        c.re
-    } else {
-        c.im
-    }
-}
-
-fn set(s: &mut [Complex32], i: usize, v: f32) {
-    let c = &mut s[i / 2];
-    if i.is_multiple_of(2) {
-        c.re = v;
-    } else {
-        c.im = v;
-    }
-}
-
-fn swap(s: &mut [Complex32], i: usize, j: usize) {
-    let (a, b) = (get(s, i), get(s, j));
-    set(s, i, b);
-    set(s, j, a);
-}
-
-/// The k-th smallest of the first n interleaved values (they are reordered so that positions
-/// above k hold values >= it). Quickselect with median-of-three pivots, falling back to a
-/// heap-based selection if the partitions degrade.
-fn select(s: &mut [Complex32], n: usize, k: usize) -> f32 {
-    let (mut lo, mut hi) = (0usize, n - 1);
-    let mut budget = 2 * (usize::BITS - n.leading_zeros()) as usize + 8;
-    while lo < hi {
-        if budget == 0 {
-            return heap_select(s, lo, hi, k);
-        }
-        budget -= 1;
-        let mid = lo + (hi - lo) / 2;
-        if get(s, mid) < get(s, lo) {
-            swap(s, mid, lo);
-        }
-        if get(s, hi) < get(s, lo) {
-            swap(s, hi, lo);
-        }
-        if get(s, hi) < get(s, mid) {
-            swap(s, hi, mid);
-        }
-        let pivot = get(s, mid);
-        let (mut i, mut j) = (lo, hi);
-        while i <= j {
-            while get(s, i) < pivot {
-                i += 1;
-            }
-            while get(s, j) > pivot {
-                j -= 1;
-            }
-            if i <= j {
-                swap(s, i, j);
-                i += 1;
-                if j == 0 {
-                    break;
-                }
-                j -= 1;
-            }
-        }
-        if k <= j {
-            hi = j;
-        } else if k >= i {
-            lo = i;
-        } else {
-            return get(s, k);
-        }
-    }
-    get(s, k)
-}
-
-/// Heap-sorts positions lo..=hi (ascending) and returns position k.
-fn heap_select(s: &mut [Complex32], lo: usize, hi: usize, k: usize) -> f32 {
-    let len = hi - lo + 1;
-    let sift = |s: &mut [Complex32], mut root: usize, end: usize| loop {
-        let mut child = 2 * root + 1;
-        if child >= end {
-            break;
-        }
-        if child + 1 < end && get(s, lo + child) < get(s, lo + child + 1) {
-            child += 1;
-        }
-        if get(s, lo + root) < get(s, lo + child) {
-            swap(s, lo + root, lo + child);
-            root = child;
-        } else {
-            break;
-        }
-    };
-    for start in (0..len / 2).rev() {
-        sift(s, start, len);
-    }
-    for end in (1..len).rev() {
-        swap(s, lo, lo + end);
-        sift(s, 0, end);
-    }
-    get(s, k)
 }
 
 #[cfg(test)]
 mod tests {
     extern crate std;
     use super::*;
+    use crate::sample::{heap_select, median_keys, select, F32Keys, Keys};
     use std::vec::Vec;
 
     #[test]
@@ -388,10 +426,12 @@ mod tests {
         let mut v: Vec<f32> = (0..27).map(|i| i as f32).collect();
         v[13] = 1e9;
         let mut store = std::vec![Complex32::new(0.0, 0.0); 14];
-        let m = border_median(&v, [3, 3, 3], &mut store);
+        let c = <f32 as Sample>::border_median(&v, [3, 3, 3], &mut store).unwrap();
         let mut b: Vec<f32> = (0..27).filter(|&i| i != 13).map(|i| i as f32).collect();
         b.sort_by(f32::total_cmp);
-        assert_eq!(m, 0.5 * (b[12] + b[13]));
+        assert_eq!(c.value, 0.5 * (b[12] + b[13]));
+        let mut keys = F32Keys(&mut store);
+        assert!(median_keys(&v, [3, 3, 3], &mut keys, |x: f32| x).is_some());
     }
 
     #[test]
@@ -407,17 +447,27 @@ mod tests {
                     })
                     .collect();
                 let mut store = std::vec![Complex32::new(0.0, 0.0); n.div_ceil(2)];
-                for (i, v) in vals.iter().enumerate() {
-                    set(&mut store, i, *v);
+                {
+                    let mut k = F32Keys(&mut store);
+                    for (i, v) in vals.iter().enumerate() {
+                        k.set(i, *v);
+                    }
                 }
                 let mut sorted = vals.clone();
                 sorted.sort_by(f32::total_cmp);
                 for k in [0, n / 2, n - 1] {
                     let mut s = store.clone();
-                    assert_eq!(select(&mut s, n, k), sorted[k], "n={n} p={pattern} k={k}");
+                    assert_eq!(
+                        select(&mut F32Keys(&mut s), n, k),
+                        sorted[k],
+                        "n={n} p={pattern} k={k}"
+                    );
                 }
                 let mut s = store.clone();
-                assert_eq!(heap_select(&mut s, 0, n - 1, n / 2), sorted[n / 2]);
+                assert_eq!(
+                    heap_select(&mut F32Keys(&mut s), 0, n - 1, n / 2),
+                    sorted[n / 2]
+                );
             }
         }
     }

@@ -3,14 +3,23 @@
 //! The frame's cue decides the per-axis kernels (see [`crate::cue`]): the plan's real table
 //! for plain views, complex tables for the exponential cue, derivative jets for the linear and
 //! Taylor cues. Only what the frame asks for is computed: a plain view does no cue work.
+//!
+//! [`render`] and [`render_channels`] are the f32 path (every cue, shading). [`render_as`] and
+//! [`render_channels_as`] render in any [`Format`] (`f32`, [`Q31`], [`Q15`]): the fixed-point
+//! formats support the plain view and the exponential cue (the complex-shifted slice), grey or
+//! one image per colour channel, and return each image's block exponent.
 
 use crate::camera::{Camera, ImageSize, View};
 use crate::cue::{DepthCue, Light};
 use crate::error::{Buffer, Error};
-use crate::image::{synthesize, workspace_len};
+use crate::fixed::{CQ31, Q15, Q31};
+use crate::image::{synthesize, synthesize_as, workspace_len, workspace_len_as, PixelOps};
+use crate::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
 use crate::kernel::table::MAX_WIDTH;
 use crate::kernel::view::ComplexTable;
-use crate::slice::{extract, AxisKernel, JetAxis, JetWeight, Weight};
+pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
+use crate::sample::{bit_len, scale_i64, Sample, ZERO_EXP};
+use crate::slice::{extract, extract_grid, AxisKernel, JetAxis, JetWeight, Weight};
 use crate::spectrum::Spectrum;
 use num_complex::{Complex32, Complex64};
 
@@ -211,11 +220,15 @@ struct Channels<'a, 'b, 'c> {
 }
 
 impl Channels<'_, '_, '_> {
-    fn run<A: AxisKernel>(
+    fn run<A>(
         &mut self,
         axes: [&A; 3],
         finish: impl Fn(&<A::W as Weight>::Acc, [f64; 3]) -> Complex32,
-    ) -> Result<(), Error> {
+    ) -> Result<(), Error>
+    where
+        A: AxisKernel<Offset = f32>,
+        A::W: Weight,
+    {
         for (spectrum, image) in self.spectra.iter().zip(self.images.iter_mut()) {
             extract(spectrum, self.camera, axes, &finish, self.workspace)?;
             let background = (spectrum.background() as f64 * self.ambient) as f32;
@@ -312,4 +325,362 @@ pub fn render_plain(
     workspace: &mut [Complex32],
 ) -> Result<Camera, Error> {
     render(spectrum, &Frame::plain(*view, size), image, workspace).map(|r| r.camera)
+}
+
+/// A sample format the whole pipeline runs in: `f32`, [`Q31`] or [`Q15`] (sealed). Generic code
+/// (a command line's `--precision`) can be written once over `S: Format`.
+pub trait Format: PixelOps {
+    /// Renders `frame` of every spectrum into `images`, each image's block exponent into
+    /// `exponents` (0 for f32). See [`render_channels_as`].
+    #[doc(hidden)]
+    fn render_frame(
+        spectra: &[&Spectrum<Self>],
+        frame: &Frame,
+        images: &mut [&mut [Self::Pixel]],
+        exponents: &mut [i32],
+        workspace: &mut [Self::Work],
+    ) -> Result<FrameReport, Error>;
+}
+
+impl Format for f32 {
+    fn render_frame(
+        spectra: &[&Spectrum<f32>],
+        frame: &Frame,
+        images: &mut [&mut [f32]],
+        exponents: &mut [i32],
+        workspace: &mut [Complex32],
+    ) -> Result<FrameReport, Error> {
+        if exponents.len() < spectra.len() {
+            return Err(Error::SpectrumMismatch);
+        }
+        let report = render_channels(spectra, frame, images, workspace)?;
+        exponents[..spectra.len()].fill(0);
+        Ok(report)
+    }
+}
+
+impl Format for Q31 {
+    fn render_frame(
+        spectra: &[&Spectrum<Q31>],
+        frame: &Frame,
+        images: &mut [&mut [Q31]],
+        exponents: &mut [i32],
+        workspace: &mut [CQ31],
+    ) -> Result<FrameReport, Error> {
+        render_fixed::<Q31, W31, CW31>(spectra, frame, images, exponents, workspace)
+    }
+}
+
+impl Format for Q15 {
+    fn render_frame(
+        spectra: &[&Spectrum<Q15>],
+        frame: &Frame,
+        images: &mut [&mut [Q15]],
+        exponents: &mut [i32],
+        workspace: &mut [CQ31],
+    ) -> Result<FrameReport, Error> {
+        render_fixed::<Q15, W15, CW15>(spectra, frame, images, exponents, workspace)
+    }
+}
+
+/// One image rendered in some format: what [`render`] reports, and the image's block exponent
+/// (pixel code `p` stands for `p * 2^exponent`; 0 for f32).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rendered {
+    /// Camera, kernel width, estimate.
+    pub report: FrameReport,
+    /// The image's block exponent.
+    pub exponent: i32,
+}
+
+/// Renders `frame` into `image` in the format `S` (`f32`, [`Q31`] or [`Q15`]): `image` holds
+/// `width * height` pixels (row 0 at the top), `workspace` at least
+/// `plan.memory_for_view_as(view, size, S::PRECISION).workspace` elements.
+///
+/// Fixed point supports `DepthCue::None` and `DepthCue::Exponential` without a light (other
+/// cues and shading are [`Error::Unsupported`]). Use [`pixels_to_f32`] to read the result.
+pub fn render_as<S: Format>(
+    spectrum: &Spectrum<S>,
+    frame: &Frame,
+    image: &mut [S::Pixel],
+    workspace: &mut [S::Work],
+) -> Result<Rendered, Error> {
+    let mut exponent = [0i32; 1];
+    let report = S::render_frame(&[spectrum], frame, &mut [image], &mut exponent, workspace)?;
+    Ok(Rendered {
+        report,
+        exponent: exponent[0],
+    })
+}
+
+/// [`render_channels`] in any format: the same frame of several spectra prepared with one plan
+/// (the channels of a colour scene), the per-view kernels built once. `exponents[i]` receives
+/// image `i`'s block exponent (each channel has its own; see [`pixels_to_f32`]).
+pub fn render_channels_as<S: Format>(
+    spectra: &[&Spectrum<S>],
+    frame: &Frame,
+    images: &mut [&mut [S::Pixel]],
+    exponents: &mut [i32],
+    workspace: &mut [S::Work],
+) -> Result<FrameReport, Error> {
+    S::render_frame(spectra, frame, images, exponents, workspace)
+}
+
+/// Converts pixel codes with their block exponent to f32 values (display, comparison).
+pub fn pixels_to_f32<S: Sample>(pixels: &[S::Pixel], exponent: i32, out: &mut [f32]) {
+    for (o, p) in out.iter_mut().zip(pixels) {
+        *o = S::pixel_to_f32(*p, exponent);
+    }
+}
+
+/// White noise per spectrum element, in LSBs, that the a-posteriori roundoff estimate of a
+/// fixed-point image assumes (calibrated on the accuracy tests: every measured Q15 error, plain
+/// or cued, smooth or hard, full scale or faint, is below 2.6 times the model with 1 LSB).
+pub const NOISE_LSB: f64 = 4.0;
+
+/// The fixed-point renderer: per-view Q tables, integer slice, Q31 image stage.
+fn render_fixed<S, WR, WC>(
+    spectra: &[&Spectrum<S>],
+    frame: &Frame,
+    images: &mut [&mut [S::Pixel]],
+    exponents: &mut [i32],
+    workspace: &mut [CQ31],
+) -> Result<FrameReport, Error>
+where
+    S: PixelOps<Work = CQ31>,
+    WR: FixedWeight + Weight<S::Spec>,
+    WC: FixedWeight + Weight<S::Spec>,
+    <WR as Weight<S::Spec>>::Acc: WideAcc,
+    <WC as Weight<S::Spec>>::Acc: WideAcc,
+{
+    let Some(first) = spectra.first() else {
+        return Err(Error::SpectrumMismatch);
+    };
+    let plan = first.plan();
+    if images.len() != spectra.len()
+        || exponents.len() < spectra.len()
+        || spectra.iter().any(|s| {
+            s.plan().dims() != plan.dims()
+                || s.plan().grid() != plan.grid()
+                || s.plan().kernel() != plan.kernel()
+        })
+    {
+        return Err(Error::SpectrumMismatch);
+    }
+    frame.cue.validate()?;
+    if frame.light.is_some() {
+        return Err(Error::Unsupported {
+            what: "shading in fixed point",
+        });
+    }
+    let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
+    let needed = workspace_len_as(camera.lu, camera.lv, S::PRECISION);
+    if workspace.len() < needed {
+        return Err(Error::BufferSize {
+            buffer: Buffer::Workspace,
+            needed,
+            got: workspace.len(),
+        });
+    }
+    let size = frame.size;
+    for image in images.iter() {
+        if image.len() < size.width * size.height {
+            return Err(Error::BufferSize {
+                buffer: Buffer::Image,
+                needed: size.width * size.height,
+                got: image.len(),
+            });
+        }
+    }
+    let floor = crate::plan::floor_of(S::PRECISION);
+    let dir = camera.dir;
+    let fit_target = (plan.tolerance() * 0.02).max(2e-8);
+    let tables = plan.axis_tables();
+    let plain = [0, 1, 2].map(|d| FixedAxis::<WR>::real(tables[d]));
+    let plain = [plain[0]?, plain[1]?, plain[2]?];
+    // A plan made for this format already carries its floor; another plan's estimate gets it
+    // added, grown by the cue's amplification (its weights cancel more than plain ones).
+    let estimate_of = |planned: f64, amp: &dyn Fn() -> Result<f64, Error>| -> Result<f64, Error> {
+        let e = if plan.precision() == S::PRECISION {
+            planned
+        } else {
+            let roundoff = floor * amp()?.max(1.0);
+            libm::sqrt(planned * planned + roundoff * roundoff)
+        };
+        check(plan, e)?;
+        Ok(e)
+    };
+    // After the render: the kernel part of the plan's estimate and the a-posteriori roundoff
+    // of the slice (see `FixedJob::run`), plus Q31's small constant floor (its other roundings)
+    // and the rounding of the pixels.
+    let fixed_floor = if S::PRECISION == crate::sample::Precision::Q31 {
+        floor
+    } else {
+        0.0
+    };
+    let a_posteriori = |kernel: f64, roundoff: f64, pixel: f64| {
+        let r = NOISE_LSB * roundoff;
+        libm::sqrt(kernel * kernel + fixed_floor * fixed_floor + r * r + pixel * pixel)
+    };
+    let mut job = FixedJob::<S> {
+        spectra,
+        images,
+        exponents,
+        camera: &camera,
+        cue: &frame.cue,
+        workspace,
+        roundoff: 0.0,
+        pixel: 0.0,
+    };
+    match frame.cue {
+        DepthCue::None => {
+            estimate_of(plan.estimate().plain(), &|| Ok(1.0))?;
+            job.run(&plain)?;
+            Ok(FrameReport {
+                camera,
+                kernel_width: plan.kernel().width,
+                estimate: a_posteriori(plan.estimate().kernel, job.roundoff, job.pixel),
+            })
+        }
+        DepthCue::Exponential { extinction: r } => {
+            let (planned, kernel) = if r > plan.max_extinction() {
+                let e = plan.exponential_estimate(r, dir)?;
+                (e, e)
+            } else if r > 0.0 {
+                (plan.estimate().cued(), plan.estimate().cue_kernel)
+            } else {
+                (plan.estimate().plain(), plan.estimate().kernel)
+            };
+            let amp = || {
+                if r > plan.max_extinction() {
+                    plan.exponential_amplification(r, dir)
+                } else if r > 0.0 {
+                    Ok(plan.estimate().cue_roundoff / plan.floor())
+                } else {
+                    Ok(1.0)
+                }
+            };
+            estimate_of(planned, &amp)?;
+            let t = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+            let t = [t[0]?, t[1]?, t[2]?];
+            let axes = [0, 1, 2].map(|d| FixedAxis::<WC>::complex(&t[d]));
+            let axes = [axes[0]?, axes[1]?, axes[2]?];
+            job.run(&axes)?;
+            Ok(FrameReport {
+                camera,
+                kernel_width: axes.iter().map(|a| a.width()).max().unwrap_or(0),
+                estimate: a_posteriori(kernel, job.roundoff, job.pixel),
+            })
+        }
+        _ => Err(Error::Unsupported {
+            what: "this depth cue in fixed point (plain and exponential only)",
+        }),
+    }
+}
+
+/// The channels of one fixed-point frame.
+struct FixedJob<'a, 'b, 'c, S: Sample> {
+    spectra: &'a [&'a Spectrum<'a, S>],
+    images: &'b mut [&'c mut [S::Pixel]],
+    exponents: &'b mut [i32],
+    camera: &'a Camera,
+    cue: &'a DepthCue,
+    workspace: &'b mut [CQ31],
+    /// The largest a-posteriori roundoff estimate over the channels (see `run`).
+    roundoff: f64,
+    /// The largest relative rounding of the pixel codes over the channels: one LSB per pixel
+    /// (two roundings: the row's, then the image's alignment) against the image's norm.
+    pixel: f64,
+}
+
+impl<S: PixelOps<Work = CQ31>> FixedJob<'_, '_, '_, S> {
+    fn run<W>(&mut self, axes: &[FixedAxis<W>; 3]) -> Result<(), Error>
+    where
+        W: FixedWeight + Weight<S::Spec>,
+        <W as Weight<S::Spec>>::Acc: WideAcc,
+    {
+        let refs = [&axes[0], &axes[1], &axes[2]];
+        let (lu, lv) = (self.camera.lu, self.camera.lv);
+        let cols = lu / 2 + 1;
+        let n = crate::slice::slice_len(lu, lv);
+        for (i, (spectrum, image)) in self.spectra.iter().zip(self.images.iter_mut()).enumerate() {
+            // Each row's i64 accumulators wait in the workspace past the slice (two elements
+            // per value, bit for bit) until the row's largest is known; the row is then stored
+            // at its own exponent with one bit of headroom (the half-pixel rotation), and the
+            // rows are aligned to the largest at the end.
+            let (slice, rest) = self.workspace.split_at_mut(n);
+            let (_, rest) = rest.split_at_mut(cols);
+            let (stash, rest) = rest.split_at_mut(lv.max(cols) + cols);
+            let row_exps = &mut rest[..lv + 1];
+            let base = spectrum.exponent()
+                + axes.iter().map(|a| a.exponent()).sum::<i32>()
+                + W::LEVEL_SHIFT;
+            let split = |v: i64| CQ31::new((v >> 32) as i32, v as u32 as i32);
+            let join = |c: CQ31| ((c.re as i64) << 32) | (c.im as u32 as i64);
+            let mut max = 0u64;
+            extract_grid::<S, FixedAxis<W>>(spectrum, self.camera, refs, |ib, a, acc| {
+                let (re, im) = acc.stash();
+                stash[2 * a] = split(re);
+                stash[2 * a + 1] = split(im);
+                max = max.max(re.unsigned_abs()).max(im.unsigned_abs());
+                if a + 1 == cols {
+                    let shift = if max == 0 { 0 } else { bit_len(max) - 30 };
+                    for (b, out) in slice[ib * cols..][..cols].iter_mut().enumerate() {
+                        let q = |v: i64| scale_i64(v, -shift).clamp(-(1 << 30), 1 << 30) as i32;
+                        *out = CQ31::new(q(join(stash[2 * b])), q(join(stash[2 * b + 1])));
+                    }
+                    row_exps[ib] = CQ31::new(if max == 0 { ZERO_EXP } else { base + shift }, 0);
+                    max = 0;
+                }
+            });
+            let top = row_exps.iter().map(|e| e.re).max().unwrap_or(ZERO_EXP);
+            let slice_exp = if top == ZERO_EXP { 0 } else { top };
+            for (ib, e) in row_exps.iter().enumerate() {
+                let s = (slice_exp - e.re).max(0) as u32;
+                if s > 0 {
+                    for v in slice[ib * cols..][..cols].iter_mut() {
+                        *v = crate::sample::Fx::shr(*v, s);
+                    }
+                }
+            }
+            // The a-posteriori roundoff estimate: white noise of one spectrum LSB per element
+            // through the weights (their L2 gain), against the slice's rms (the energy is
+            // summed in integers).
+            let slice = &self.workspace[..crate::slice::slice_len(self.camera.lu, self.camera.lv)];
+            let energy: u128 = slice
+                .iter()
+                .map(|c| {
+                    let (r, i) = (c.re as i128, c.im as i128);
+                    (r * r + i * i) as u128
+                })
+                .sum();
+            let rms = libm::ldexp(libm::sqrt(energy as f64 / slice.len() as f64), slice_exp);
+            let noise = libm::ldexp(1.0, spectrum.exponent())
+                * axes.iter().map(|a| a.l2()).product::<f64>();
+            let roundoff = if rms > 0.0 { noise / rms } else { 0.0 };
+            self.roundoff = self.roundoff.max(roundoff);
+            let dims = spectrum.plan().dims();
+            self.exponents[i] = synthesize_as::<S>(
+                self.camera,
+                dims,
+                spectrum.centre(),
+                self.cue,
+                slice_exp,
+                self.workspace,
+                image,
+            )?;
+            let pixels = self.camera.size.width * self.camera.size.height;
+            let energy: u128 = image[..pixels]
+                .iter()
+                .map(|p| {
+                    let c = S::code(*p) as i128;
+                    (c * c) as u128
+                })
+                .sum();
+            if energy > 0 {
+                self.pixel = self.pixel.max(libm::sqrt(pixels as f64 / energy as f64));
+            }
+        }
+        Ok(())
+    }
 }

@@ -17,11 +17,18 @@
 //! the symmetries of G (see [`crate::spectrum`]): `G(-j) = conj G(j)` and the per-axis period
 //! sign. Frequencies are formed in f64: in f32 the phase error `2 pi x dk` at the volume's edge
 //! would already be ~1e-5 for N = 128.
+//!
+//! The same tap logic serves every sample format: [`Weight`] is generic over the spectrum
+//! element it multiplies. The fixed-point formats ([`extract_grid`]) form each point's grid
+//! position `M_d k_d` in Q32.32 (`i64`) from per-view step vectors ([`GridSteps`]), so the
+//! period shift, the first tap index and the fractional offset (Q0.32) are integer operations
+//! ([`Interpolator::at_grid`]); their weights ([`crate::kernel::fixed`]) are integer tables.
 
 use crate::camera::Camera;
 use crate::error::{Buffer, Error};
 use crate::kernel::table::{KernelTable, MAX_WIDTH};
 use crate::kernel::view::ComplexTable;
+use crate::sample::Sample;
 use crate::spectrum::Spectrum;
 use num_complex::Complex32;
 
@@ -42,16 +49,25 @@ pub fn row_frequency(ib: usize, lv: usize) -> i64 {
 }
 
 /// A tap weight: real (plain FVR), complex (exponential cue) or a jet (linear and Taylor
-/// cues). `Acc` is what a weighted sum of spectrum samples accumulates into.
-pub trait Weight: Copy {
-    /// The accumulator type.
+/// cues), multiplying spectrum elements of type `G` (`Complex32` by default; the fixed-point
+/// weights of [`crate::kernel::fixed`] multiply `CQ31` or `CQ15`). The separable sum runs
+/// `line = sum_x w_x g` ([`Weight::Line`]), then `plane = sum_y w_y line` and
+/// `point = sum_z w_z plane` ([`Weight::Acc`]).
+pub trait Weight<G = Complex32>: Copy {
+    /// The innermost (x) sum.
+    type Line: Copy;
+    /// The y and z sums.
     type Acc: Copy;
     /// The zero weight (a filler for unused taps).
     fn nothing() -> Self;
+    /// The zero line.
+    fn line_zero() -> Self::Line;
     /// The zero accumulator.
     fn zero() -> Self::Acc;
-    /// `acc += w g` for a spectrum sample g.
-    fn mac_sample(acc: &mut Self::Acc, w: Self, g: Complex32);
+    /// `line += w g` for a spectrum sample g.
+    fn mac_sample(line: &mut Self::Line, w: Self, g: G);
+    /// `acc += w line`.
+    fn mac_line(acc: &mut Self::Acc, w: Self, line: &Self::Line);
     /// `acc += w a` for an inner sum a.
     fn mac_inner(acc: &mut Self::Acc, w: Self, a: &Self::Acc);
     /// `a + b`.
@@ -60,16 +76,20 @@ pub trait Weight: Copy {
     fn conj(self) -> Self;
     /// The conjugate accumulator.
     fn conj_acc(a: &Self::Acc) -> Self::Acc;
-    /// `w * s` for a sign `s = +-1`.
-    fn signed(self, s: f32) -> Self;
-    /// `a * s` for a sign `s = +-1`.
-    fn signed_acc(a: &Self::Acc, s: f32) -> Self::Acc;
+    /// `-w` (a period sign).
+    fn neg(self) -> Self;
+    /// `-a`.
+    fn neg_acc(a: &Self::Acc) -> Self::Acc;
 }
 
 impl Weight for f32 {
+    type Line = Complex32;
     type Acc = Complex32;
     fn nothing() -> f32 {
         0.0
+    }
+    fn line_zero() -> Complex32 {
+        Complex32::new(0.0, 0.0)
     }
     fn zero() -> Complex32 {
         Complex32::new(0.0, 0.0)
@@ -77,6 +97,10 @@ impl Weight for f32 {
     #[inline(always)]
     fn mac_sample(acc: &mut Complex32, w: f32, g: Complex32) {
         *acc += g * w;
+    }
+    #[inline(always)]
+    fn mac_line(acc: &mut Complex32, w: f32, a: &Complex32) {
+        *acc += *a * w;
     }
     #[inline(always)]
     fn mac_inner(acc: &mut Complex32, w: f32, a: &Complex32) {
@@ -91,17 +115,21 @@ impl Weight for f32 {
     fn conj_acc(a: &Complex32) -> Complex32 {
         a.conj()
     }
-    fn signed(self, s: f32) -> f32 {
-        self * s
+    fn neg(self) -> f32 {
+        -self
     }
-    fn signed_acc(a: &Complex32, s: f32) -> Complex32 {
-        a * s
+    fn neg_acc(a: &Complex32) -> Complex32 {
+        -a
     }
 }
 
 impl Weight for Complex32 {
+    type Line = Complex32;
     type Acc = Complex32;
     fn nothing() -> Complex32 {
+        Complex32::new(0.0, 0.0)
+    }
+    fn line_zero() -> Complex32 {
         Complex32::new(0.0, 0.0)
     }
     fn zero() -> Complex32 {
@@ -110,6 +138,10 @@ impl Weight for Complex32 {
     #[inline(always)]
     fn mac_sample(acc: &mut Complex32, w: Complex32, g: Complex32) {
         *acc += g * w;
+    }
+    #[inline(always)]
+    fn mac_line(acc: &mut Complex32, w: Complex32, a: &Complex32) {
+        *acc += *a * w;
     }
     #[inline(always)]
     fn mac_inner(acc: &mut Complex32, w: Complex32, a: &Complex32) {
@@ -124,11 +156,11 @@ impl Weight for Complex32 {
     fn conj_acc(a: &Complex32) -> Complex32 {
         a.conj()
     }
-    fn signed(self, s: f32) -> Complex32 {
-        self * s
+    fn neg(self) -> Complex32 {
+        -self
     }
-    fn signed_acc(a: &Complex32, s: f32) -> Complex32 {
-        a * s
+    fn neg_acc(a: &Complex32) -> Complex32 {
+        -a
     }
 }
 
@@ -145,8 +177,12 @@ pub struct JetWeight {
 }
 
 impl Weight for JetWeight {
+    type Line = JetWeight;
     type Acc = JetWeight;
     fn nothing() -> JetWeight {
+        <JetWeight as Weight>::zero()
+    }
+    fn line_zero() -> JetWeight {
         <JetWeight as Weight>::zero()
     }
     fn zero() -> JetWeight {
@@ -161,6 +197,10 @@ impl Weight for JetWeight {
             acc.c[m] += w.c[m] * g;
         }
         acc.len = w.len;
+    }
+    #[inline(always)]
+    fn mac_line(acc: &mut JetWeight, w: JetWeight, a: &JetWeight) {
+        <JetWeight as Weight>::mac_inner(acc, w, a)
     }
     #[inline(always)]
     fn mac_inner(acc: &mut JetWeight, w: JetWeight, a: &JetWeight) {
@@ -192,30 +232,34 @@ impl Weight for JetWeight {
     fn conj_acc(a: &JetWeight) -> JetWeight {
         a.conj()
     }
-    fn signed(self, s: f32) -> JetWeight {
+    fn neg(self) -> JetWeight {
         let mut r = self;
         for c in r.c.iter_mut() {
-            *c *= s;
+            *c = -*c;
         }
         r
     }
-    fn signed_acc(a: &JetWeight, s: f32) -> JetWeight {
-        a.signed(s)
+    fn neg_acc(a: &JetWeight) -> JetWeight {
+        a.neg()
     }
 }
 
 /// The weights of one axis's taps as a function of the fractional offset.
 pub trait AxisKernel {
     /// The weight type.
-    type W: Weight;
+    type W: Copy;
+    /// The fractional offset: `f32` in [0, 1) for the float kernels, `u32` (Q0.32) for the
+    /// fixed-point ones.
+    type Offset: Copy;
     /// Taps per axis.
     fn width(&self) -> usize;
-    /// All tap weights at offset `u` in [0, 1).
-    fn weights(&self, u: f32, out: &mut [Self::W; MAX_WIDTH]);
+    /// All tap weights at offset `u`.
+    fn weights(&self, u: Self::Offset, out: &mut [Self::W; MAX_WIDTH]);
 }
 
 impl AxisKernel for KernelTable {
     type W = f32;
+    type Offset = f32;
     fn width(&self) -> usize {
         KernelTable::width(self)
     }
@@ -227,6 +271,7 @@ impl AxisKernel for KernelTable {
 
 impl AxisKernel for ComplexTable {
     type W = Complex32;
+    type Offset = f32;
     fn width(&self) -> usize {
         ComplexTable::width(self)
     }
@@ -256,6 +301,7 @@ impl JetAxis {
 
 impl AxisKernel for JetAxis {
     type W = JetWeight;
+    type Offset = f32;
     fn width(&self) -> usize {
         self.tables[0].width()
     }
@@ -275,23 +321,20 @@ impl AxisKernel for JetAxis {
 
 /// Fills `slice` (row-major, rows `0..=Lv` as in [`row_frequency`], `Lu/2 + 1` columns) with
 /// `finish(Q(k), k)` for every grid frequency k, Q interpolated with the per-axis kernels.
-pub fn extract<A: AxisKernel>(
+pub fn extract<A>(
     spectrum: &Spectrum,
     camera: &Camera,
     axes: [&A; 3],
     finish: impl Fn(&<A::W as Weight>::Acc, [f64; 3]) -> Complex32,
     slice: &mut [Complex32],
-) -> Result<(), Error> {
+) -> Result<(), Error>
+where
+    A: AxisKernel<Offset = f32>,
+    A::W: Weight,
+{
     let (lu, lv) = (camera.lu, camera.lv);
     let cols = lu / 2 + 1;
-    let needed = slice_len(lu, lv);
-    if slice.len() < needed {
-        return Err(Error::BufferSize {
-            buffer: Buffer::Workspace,
-            needed,
-            got: slice.len(),
-        });
-    }
+    check_slice(lu, lv, slice.len())?;
     let interp = Interpolator::new(spectrum, axes);
     for ib in 0..=lv {
         let fb = row_frequency(ib, lv);
@@ -304,6 +347,89 @@ pub fn extract<A: AxisKernel>(
     Ok(())
 }
 
+fn check_slice(lu: usize, lv: usize, got: usize) -> Result<(), Error> {
+    let needed = slice_len(lu, lv);
+    if got < needed {
+        return Err(Error::BufferSize {
+            buffer: Buffer::Workspace,
+            needed,
+            got,
+        });
+    }
+    Ok(())
+}
+
+/// The per-view step vectors of the slice grid on the padded grid, in Q32.32 grid cells: the
+/// point `(a, b)` sits at `P_d = a step_a[d] + b step_b[d] = M_d k_d`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GridSteps {
+    /// `M_d right_d / Lu` in Q32.32.
+    pub step_a: [i64; 3],
+    /// `M_d up_d / Lv` in Q32.32.
+    pub step_b: [i64; 3],
+}
+
+impl GridSteps {
+    /// The steps of `camera` on a padded grid (computed once per view, in f64).
+    pub fn new(camera: &Camera, grid: [usize; 3]) -> GridSteps {
+        let q = |x: f64| libm::round(x * 4_294_967_296.0) as i64;
+        GridSteps {
+            step_a: [0, 1, 2].map(|d| q(grid[d] as f64 * camera.right[d] / camera.lu as f64)),
+            step_b: [0, 1, 2].map(|d| q(grid[d] as f64 * camera.up[d] / camera.lv as f64)),
+        }
+    }
+
+    /// The Q32.32 grid position of slice point `(a, b)`.
+    #[inline(always)]
+    pub fn at(&self, a: i64, b: i64) -> [i64; 3] {
+        [0, 1, 2].map(|d| a * self.step_a[d] + b * self.step_b[d])
+    }
+}
+
+/// [`extract`] for the fixed-point formats: every point's position on the padded grid comes
+/// from [`GridSteps`] in integers and [`Interpolator::at_grid`] evaluates it; `point(ib, a,
+/// acc)` receives the points row by row (`ib` as in [`row_frequency`], `a` in `0..=Lu/2`), so
+/// the caller can scale each row to its own exponent before storing it.
+pub fn extract_grid<S, A>(
+    spectrum: &Spectrum<S>,
+    camera: &Camera,
+    axes: [&A; 3],
+    mut point: impl FnMut(usize, usize, &<A::W as Weight<S::Spec>>::Acc),
+) where
+    S: Sample,
+    A: AxisKernel<Offset = u32>,
+    A::W: Weight<S::Spec>,
+{
+    let (lu, lv) = (camera.lu, camera.lv);
+    let cols = lu / 2 + 1;
+    let steps = GridSteps::new(camera, spectrum.plan().grid());
+    let interp = Interpolator::new(spectrum, axes);
+    for ib in 0..=lv {
+        let fb = row_frequency(ib, lv);
+        let mut p = steps.at(0, fb);
+        for a in 0..cols {
+            point(ib, a, &interp.at_grid(p));
+            for d in 0..3 {
+                p[d] += steps.step_a[d];
+            }
+        }
+    }
+}
+
+/// Where a point's taps start on each axis, its fractional offsets, and the symmetries used to
+/// reach it (see [`Interpolator::at`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Located<U> {
+    /// First tap index per axis (unwrapped).
+    pub start: [i64; 3],
+    /// Fractional offset per axis.
+    pub offset: [U; 3],
+    /// The point was mirrored through the origin (`Q(k) = conj Q(-k)`).
+    pub flip: bool,
+    /// An odd period shift along x with an antiperiodic x axis: the value changes sign.
+    pub negate: bool,
+}
+
 /// Taps of one axis: where each sits in storage and its signed weight.
 struct Taps<W> {
     index: [usize; MAX_WIDTH],
@@ -311,11 +437,11 @@ struct Taps<W> {
     len: usize,
 }
 
-impl<W: Weight> Taps<W> {
-    fn new() -> Taps<W> {
+impl<W: Copy> Taps<W> {
+    fn new(nothing: W) -> Taps<W> {
         Taps {
             index: [0; MAX_WIDTH],
-            weight: [W::nothing(); MAX_WIDTH],
+            weight: [nothing; MAX_WIDTH],
             len: 0,
         }
     }
@@ -328,17 +454,89 @@ impl<W: Weight> Taps<W> {
 }
 
 /// Evaluates Q at arbitrary frequencies from a spectrum with per-axis kernels.
-pub struct Interpolator<'a, A: AxisKernel> {
-    spectrum: &'a Spectrum<'a>,
+pub struct Interpolator<'a, A: AxisKernel, S: Sample = f32> {
+    spectrum: &'a Spectrum<'a, S>,
     axes: [&'a A; 3],
     grid: [i64; 3],
     signs: [f32; 3],
     row: usize,
 }
 
-impl<'a, A: AxisKernel> Interpolator<'a, A> {
+impl<'a, A: AxisKernel<Offset = f32>, S: Sample> Interpolator<'a, A, S>
+where
+    A::W: Weight<S::Spec>,
+{
+    /// Q(k) for a real frequency k (cycles per voxel).
+    pub fn at(&self, k: [f64; 3]) -> <A::W as Weight<S::Spec>>::Acc {
+        let widths = self.widths();
+        // Bring kx into [-1/2, 1/2] (one period sign per unit shift), then use Q(k) =
+        // conj Q(-k) so that kx >= 0 and most x taps fall inside the stored half. The cues'
+        // imaginary frequency shift is along V for k and -k alike, so it stays in the kernels.
+        let shift = libm::round(k[0]);
+        let negate = self.signs[0] < 0.0 && (shift as i64) % 2 != 0;
+        let mut k = [k[0] - shift, k[1], k[2]];
+        let flip = k[0] < 0.0;
+        if flip {
+            k = [-k[0], -k[1], -k[2]];
+        }
+        let mut start = [0i64; 3];
+        let mut offset = [0.0f32; 3];
+        for d in 0..3 {
+            let p = self.grid[d] as f64 * k[d] - widths[d] as f64 * 0.5;
+            let j0 = libm::ceil(p);
+            start[d] = j0 as i64;
+            offset[d] = (j0 - p) as f32;
+        }
+        self.evaluate(&Located {
+            start,
+            offset,
+            flip,
+            negate,
+        })
+    }
+}
+
+impl<'a, A: AxisKernel<Offset = u32>, S: Sample> Interpolator<'a, A, S>
+where
+    A::W: Weight<S::Spec>,
+{
+    /// Q at the grid position `p_d = M_d k_d` given in Q32.32 grid cells (see [`GridSteps`]):
+    /// [`Interpolator::at`] in integer arithmetic. The period shift is `round(p_x / M_x)`, the
+    /// first tap `ceil(p_d - w_d/2)` and the offset its distance to `p_d - w_d/2` in Q0.32.
+    pub fn at_grid(&self, p: [i64; 3]) -> <A::W as Weight<S::Spec>>::Acc {
+        let widths = self.widths();
+        let log_mx = self.grid[0].trailing_zeros();
+        // floor(p_x / (M_x 2^32) + 1/2)
+        let shift = (p[0] + (self.grid[0] << 31)) >> (32 + log_mx);
+        let negate = self.signs[0] < 0.0 && shift % 2 != 0;
+        let mut p = [p[0] - (shift << (32 + log_mx)), p[1], p[2]];
+        let flip = p[0] < 0;
+        if flip {
+            p = [-p[0], -p[1], -p[2]];
+        }
+        let mut start = [0i64; 3];
+        let mut offset = [0u32; 3];
+        for d in 0..3 {
+            let q = p[d] - ((widths[d] as i64) << 31);
+            let j0 = -((-q) >> 32);
+            start[d] = j0;
+            offset[d] = ((j0 << 32) - q) as u32;
+        }
+        self.evaluate(&Located {
+            start,
+            offset,
+            flip,
+            negate,
+        })
+    }
+}
+
+impl<'a, A: AxisKernel, S: Sample> Interpolator<'a, A, S>
+where
+    A::W: Weight<S::Spec>,
+{
     /// An interpolator over `spectrum` with kernels `axes` (x, y, z).
-    pub fn new(spectrum: &'a Spectrum<'a>, axes: [&'a A; 3]) -> Interpolator<'a, A> {
+    pub fn new(spectrum: &'a Spectrum<'a, S>, axes: [&'a A; 3]) -> Interpolator<'a, A, S> {
         let g = spectrum.plan().grid();
         Interpolator {
             spectrum,
@@ -349,50 +547,39 @@ impl<'a, A: AxisKernel> Interpolator<'a, A> {
         }
     }
 
-    /// Q(k) for a real frequency k (cycles per voxel).
-    pub fn at(&self, k: [f64; 3]) -> <A::W as Weight>::Acc {
-        let widths = [
+    /// Taps per axis.
+    pub fn widths(&self) -> [usize; 3] {
+        [
             self.axes[0].width(),
             self.axes[1].width(),
             self.axes[2].width(),
-        ];
-        // Bring kx into [-1/2, 1/2] (one period sign per unit shift), then use Q(k) =
-        // conj Q(-k) so that kx >= 0 and most x taps fall inside the stored half. The cues'
-        // imaginary frequency shift is along V for k and -k alike, so it stays in the kernels.
-        let shift = libm::round(k[0]);
-        let sign = if self.signs[0] < 0.0 && (shift as i64) % 2 != 0 {
-            -1.0f32
-        } else {
-            1.0
-        };
-        let mut k = [k[0] - shift, k[1], k[2]];
-        let flip = k[0] < 0.0;
-        if flip {
-            k = [-k[0], -k[1], -k[2]];
-        }
-        let mut start = [0i64; 3];
-        let mut weights: [[A::W; MAX_WIDTH]; 3] = [[A::W::nothing(); MAX_WIDTH]; 3];
+        ]
+    }
+
+    /// Q at a located point: weights from the offsets, x taps inside the stored half (direct)
+    /// or mirrored through the origin, the separable sum, then the point's symmetries.
+    pub fn evaluate(&self, loc: &Located<A::Offset>) -> <A::W as Weight<S::Spec>>::Acc {
+        let widths = self.widths();
+        let start = loc.start;
+        let nothing = <A::W as Weight<S::Spec>>::nothing();
+        let mut weights: [[A::W; MAX_WIDTH]; 3] = [[nothing; MAX_WIDTH]; 3];
         for d in 0..3 {
-            let p = self.grid[d] as f64 * k[d] - widths[d] as f64 * 0.5;
-            let j0 = libm::ceil(p);
-            start[d] = j0 as i64;
-            self.axes[d].weights((j0 - p) as f32, &mut weights[d]);
+            self.axes[d].weights(loc.offset[d], &mut weights[d]);
         }
-        // x taps: inside the half (direct) or mirrored through the origin.
-        let (mut xd, mut xm) = (Taps::new(), Taps::new());
+        let (mut xd, mut xm) = (Taps::new(nothing), Taps::new(nothing));
         let mx = self.grid[0];
         for t in 0..widths[0] {
             let j = start[0] + t as i64;
             let q = (j + mx / 2 - 1).div_euclid(mx);
             let f = j - q * mx;
-            let wt = weights[0][t].signed(self.period_sign(0, q));
+            let wt = self.signed(weights[0][t], 0, q);
             if f >= 0 {
                 xd.push(f as usize, wt);
             } else {
                 xm.push((-f) as usize, wt);
             }
         }
-        let mut acc = <A::W as Weight>::zero();
+        let mut acc = <A::W as Weight<S::Spec>>::zero();
         if xd.len > 0 {
             acc = A::W::add(&acc, &self.sum(&xd, &weights, start, 1, widths));
         }
@@ -404,15 +591,21 @@ impl<'a, A: AxisKernel> Interpolator<'a, A> {
             let inner = self.sum(&xm, &weights, start, -1, widths);
             acc = A::W::add(&acc, &A::W::conj_acc(&inner));
         }
-        let v = if flip { A::W::conj_acc(&acc) } else { acc };
-        A::W::signed_acc(&v, sign)
+        let v = if loc.flip { A::W::conj_acc(&acc) } else { acc };
+        if loc.negate {
+            A::W::neg_acc(&v)
+        } else {
+            v
+        }
     }
 
-    fn period_sign(&self, axis: usize, q: i64) -> f32 {
+    /// The weight with the period sign of shift `q` along `axis`.
+    #[inline(always)]
+    fn signed(&self, w: A::W, axis: usize, q: i64) -> A::W {
         if self.signs[axis] < 0.0 && q % 2 != 0 {
-            -1.0
+            w.neg()
         } else {
-            1.0
+            w
         }
     }
 
@@ -432,13 +625,13 @@ impl<'a, A: AxisKernel> Interpolator<'a, A> {
         } else {
             self.row * self.grid[1] as usize
         };
-        let mut taps = Taps::new();
+        let mut taps = Taps::new(<A::W as Weight<S::Spec>>::nothing());
         for (t, wt) in weights.iter().enumerate().take(w) {
             let j = mirror * (start + t as i64);
             let q = (j + m / 2).div_euclid(m);
             let f = j - q * m;
             let r = if f < 0 { f + m } else { f } as usize;
-            let wt = wt.signed(self.period_sign(axis, q));
+            let wt = self.signed(*wt, axis, q);
             taps.push(r * stride, if mirror < 0 { wt.conj() } else { wt });
         }
         taps
@@ -452,20 +645,20 @@ impl<'a, A: AxisKernel> Interpolator<'a, A> {
         start: [i64; 3],
         mirror: i64,
         widths: [usize; 3],
-    ) -> <A::W as Weight>::Acc {
+    ) -> <A::W as Weight<S::Spec>>::Acc {
         let ys = self.axis_taps(1, start[1], &weights[1], mirror, widths[1]);
         let zs = self.axis_taps(2, start[2], &weights[2], mirror, widths[2]);
         let data = self.spectrum.data();
-        let mut acc = A::W::zero();
+        let mut acc = <A::W as Weight<S::Spec>>::zero();
         for iz in 0..zs.len {
-            let mut plane = A::W::zero();
+            let mut plane = <A::W as Weight<S::Spec>>::zero();
             for iy in 0..ys.len {
                 let base = zs.index[iz] + ys.index[iy];
-                let mut line = A::W::zero();
+                let mut line = <A::W as Weight<S::Spec>>::line_zero();
                 for ix in 0..xs.len {
                     A::W::mac_sample(&mut line, xs.weight[ix], data[base + xs.index[ix]]);
                 }
-                A::W::mac_inner(&mut plane, ys.weight[iy], &line);
+                A::W::mac_line(&mut plane, ys.weight[iy], &line);
             }
             A::W::mac_inner(&mut acc, zs.weight[iz], &plane);
         }

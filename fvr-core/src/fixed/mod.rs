@@ -32,6 +32,7 @@
 //! }
 //! ```
 
+pub mod boxterm;
 pub mod fft;
 pub mod q;
 pub mod tables;

@@ -12,6 +12,7 @@
 //! - the classic FVR baselines: nearest neighbour (w = 1) and the trilinear tent (w = 2).
 
 pub mod deapod;
+pub mod fixed;
 pub mod jet;
 pub mod least_squares;
 pub mod pswf;

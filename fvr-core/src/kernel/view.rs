@@ -197,6 +197,15 @@ impl ComplexTable {
         self.degree
     }
 
+    /// Coefficient of `v^p` for tap `t` (0 outside the table).
+    pub fn coefficient(&self, p: usize, t: usize) -> Complex32 {
+        if p <= self.degree && t < self.width {
+            self.coeffs[p][t]
+        } else {
+            ZERO
+        }
+    }
+
     /// The weights of all taps for offset `u` in [0, 1].
     #[inline]
     pub fn weights(&self, u: f32, out: &mut [Complex32; MAX_WIDTH]) {
