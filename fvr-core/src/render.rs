@@ -20,6 +20,7 @@ use crate::kernel::view::ComplexTable;
 pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
 use crate::sample::{bit_len, scale_i64, Sample, ZERO_EXP};
 use crate::slice::{extract, extract_grid, AxisKernel, JetAxis, JetWeight, Weight};
+use crate::plan::Plan;
 use crate::spectrum::Spectrum;
 use num_complex::{Complex32, Complex64};
 
@@ -127,11 +128,10 @@ pub fn render_channels(
         ambient: light.map_or(1.0, |(l, _)| l.ambient),
         workspace,
     };
+    // Each cue's kernels live in their own (not inlined) function, so a frame's stack holds only
+    // what its cue needs (the jets' tables alone take ~70 KB).
     match frame.cue {
-        DepthCue::None => {
-            let finish = shading(light, dir, 0.0);
-            job.run(plan.axis_tables(), |v, k| finish(*v, k))?;
-        }
+        DepthCue::None => f32_plain(&mut job, plan, light, dir)?,
         DepthCue::Exponential { extinction: r } => {
             if r > plan.max_extinction() {
                 estimate = plan.exponential_estimate(r, dir)?;
@@ -139,11 +139,8 @@ pub fn render_channels(
             } else if r > 0.0 {
                 estimate = plan.estimate().cued();
             }
-            let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
-            let axes = [axes[0]?, axes[1]?, axes[2]?];
-            kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
-            let finish = shading(light, dir, r);
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
+            kernel_width = f32_exponential(&mut job, plan, light, dir, r, fit_target)?
+                .unwrap_or(kernel_width);
         }
         DepthCue::ExponentialConvolved {
             extinction: r,
@@ -155,52 +152,15 @@ pub fn render_channels(
                 width
             };
             kernel_width = w;
-            let axes = [0, 1, 2].map(|d| {
-                ComplexTable::convolved(
-                    plan.table(),
-                    r * dir[d],
-                    plan.dims()[d],
-                    plan.grid()[d],
-                    w,
-                    plan.table().degree(),
-                    fit_target,
-                )
-            });
-            let axes = [axes[0]?.0, axes[1]?.0, axes[2]?.0];
-            let finish = shading(light, dir, r);
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
+            f32_convolved(&mut job, plan, light, dir, r, w, fit_target)?;
         }
         DepthCue::Linear { average, slope } => {
-            // Jets in the depth variable: coefficient 1 is the transform of q t.
-            let axes = jet_axes(plan, dir, 1.0, 2)?;
-            let finish = shading_jet(light, dir, |c: &JetWeight| {
-                (
-                    c.c[0] * average as f32 + c.c[1] * slope as f32,
-                    c.c[0] * slope as f32,
-                )
-            });
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))?;
+            f32_linear(&mut job, plan, light, dir, average, slope)?
         }
         DepthCue::Taylor {
             extinction: r,
             order,
-        } => {
-            // Jets scaled by -R: the Taylor polynomial is the sum of the coefficients, its
-            // derivative (for shading) -R times the sum of all but the last.
-            let axes = jet_axes(plan, dir, -r, order + 1)?;
-            let finish = shading_jet(light, dir, |c: &JetWeight| {
-                let mut sum = Complex32::new(0.0, 0.0);
-                let mut lower = Complex32::new(0.0, 0.0);
-                for m in 0..=order {
-                    sum += c.c[m];
-                    if m < order {
-                        lower += c.c[m];
-                    }
-                }
-                (sum, lower * (-r) as f32)
-            });
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))?;
-        }
+        } => f32_taylor(&mut job, plan, light, dir, r, order)?,
     }
     Ok(FrameReport {
         camera,
@@ -244,6 +204,103 @@ impl Channels<'_, '_, '_> {
         }
         Ok(())
     }
+}
+
+type Lit = Option<(Light, [f64; 3])>;
+
+#[inline(never)]
+fn f32_plain(job: &mut Channels, plan: &Plan, light: Lit, dir: [f64; 3]) -> Result<(), Error> {
+    let finish = shading(light, dir, 0.0);
+    job.run(plan.axis_tables(), |v, k| finish(*v, k))
+}
+
+/// Returns the widest axis's taps.
+#[inline(never)]
+fn f32_exponential(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    r: f64,
+    fit_target: f64,
+) -> Result<Option<usize>, Error> {
+    let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+    let axes = [axes[0]?, axes[1]?, axes[2]?];
+    let finish = shading(light, dir, r);
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
+    Ok(axes.iter().map(|a| a.width()).max())
+}
+
+#[inline(never)]
+fn f32_convolved(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    r: f64,
+    w: usize,
+    fit_target: f64,
+) -> Result<(), Error> {
+    let axes = [0, 1, 2].map(|d| {
+        ComplexTable::convolved(
+            plan.table(),
+            r * dir[d],
+            plan.dims()[d],
+            plan.grid()[d],
+            w,
+            plan.table().degree(),
+            fit_target,
+        )
+    });
+    let axes = [axes[0]?.0, axes[1]?.0, axes[2]?.0];
+    let finish = shading(light, dir, r);
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))
+}
+
+#[inline(never)]
+fn f32_linear(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    average: f64,
+    slope: f64,
+) -> Result<(), Error> {
+    // Jets in the depth variable: coefficient 1 is the transform of q t.
+    let axes = jet_axes(plan, dir, 1.0, 2)?;
+    let finish = shading_jet(light, dir, |c: &JetWeight| {
+        (
+            c.c[0] * average as f32 + c.c[1] * slope as f32,
+            c.c[0] * slope as f32,
+        )
+    });
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))
+}
+
+#[inline(never)]
+fn f32_taylor(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    r: f64,
+    order: usize,
+) -> Result<(), Error> {
+    // Jets scaled by -R: the Taylor polynomial is the sum of the coefficients, its derivative
+    // (for shading) -R times the sum of all but the last.
+    let axes = jet_axes(plan, dir, -r, order + 1)?;
+    let finish = shading_jet(light, dir, |c: &JetWeight| {
+        let mut sum = Complex32::new(0.0, 0.0);
+        let mut lower = Complex32::new(0.0, 0.0);
+        for m in 0..=order {
+            sum += c.c[m];
+            if m < order {
+                lower += c.c[m];
+            }
+        }
+        (sum, lower * (-r) as f32)
+    });
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))
 }
 
 fn check(plan: &crate::plan::Plan, estimate: f64) -> Result<(), Error> {
@@ -495,16 +552,14 @@ where
     let floor = crate::plan::floor_of(S::PRECISION);
     let dir = camera.dir;
     let fit_target = (plan.tolerance() * 0.02).max(2e-8);
-    let tables = plan.axis_tables();
-    let plain = [0, 1, 2].map(|d| FixedAxis::<WR>::real(tables[d]));
-    let plain = [plain[0]?, plain[1]?, plain[2]?];
     // A plan made for this format already carries its floor; another plan's estimate gets it
     // added, grown by the cue's amplification (its weights cancel more than plain ones).
-    let estimate_of = |planned: f64, amp: &dyn Fn() -> Result<f64, Error>| -> Result<f64, Error> {
-        let e = if plan.precision() == S::PRECISION {
+    let same = plan.precision() == S::PRECISION;
+    let estimate_of = |planned: f64, amp: f64| -> Result<f64, Error> {
+        let e = if same {
             planned
         } else {
-            let roundoff = floor * amp()?.max(1.0);
+            let roundoff = floor * amp.max(1.0);
             libm::sqrt(planned * planned + roundoff * roundoff)
         };
         check(plan, e)?;
@@ -534,8 +589,8 @@ where
     };
     match frame.cue {
         DepthCue::None => {
-            estimate_of(plan.estimate().plain(), &|| Ok(1.0))?;
-            job.run(&plain)?;
+            estimate_of(plan.estimate().plain(), 1.0)?;
+            fixed_plain::<S, WR>(&mut job, plan)?;
             Ok(FrameReport {
                 camera,
                 kernel_width: plan.kernel().width,
@@ -543,32 +598,12 @@ where
             })
         }
         DepthCue::Exponential { extinction: r } => {
-            let (planned, kernel) = if r > plan.max_extinction() {
-                let e = plan.exponential_estimate(r, dir)?;
-                (e, e)
-            } else if r > 0.0 {
-                (plan.estimate().cued(), plan.estimate().cue_kernel)
-            } else {
-                (plan.estimate().plain(), plan.estimate().kernel)
-            };
-            let amp = || {
-                if r > plan.max_extinction() {
-                    plan.exponential_amplification(r, dir)
-                } else if r > 0.0 {
-                    Ok(plan.estimate().cue_roundoff / plan.floor())
-                } else {
-                    Ok(1.0)
-                }
-            };
-            estimate_of(planned, &amp)?;
-            let t = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
-            let t = [t[0]?, t[1]?, t[2]?];
-            let axes = [0, 1, 2].map(|d| FixedAxis::<WC>::complex(&t[d]));
-            let axes = [axes[0]?, axes[1]?, axes[2]?];
-            job.run(&axes)?;
+            let (planned, kernel, amp) = cue_estimates(plan, r, dir, !same)?;
+            estimate_of(planned, amp)?;
+            let kernel_width = fixed_exponential::<S, WC>(&mut job, plan, r, dir, fit_target)?;
             Ok(FrameReport {
                 camera,
-                kernel_width: axes.iter().map(|a| a.width()).max().unwrap_or(0),
+                kernel_width,
                 estimate: a_posteriori(kernel, job.roundoff, job.pixel),
             })
         }
@@ -576,6 +611,71 @@ where
             what: "this depth cue in fixed point (plain and exponential only)",
         }),
     }
+}
+
+/// The plan's estimates of a view cued with extinction `r` along `dir`: (the whole estimate,
+/// its kernel part, and when `amp` the roundoff amplification, else 1). Out of line: the
+/// least-squares work behind them needs stack the rest of a render does not.
+#[inline(never)]
+fn cue_estimates(plan: &Plan, r: f64, dir: [f64; 3], amp: bool) -> Result<(f64, f64, f64), Error> {
+    let (planned, kernel) = if r > plan.max_extinction() {
+        let e = plan.exponential_estimate(r, dir)?;
+        (e, e)
+    } else if r > 0.0 {
+        (plan.estimate().cued(), plan.estimate().cue_kernel)
+    } else {
+        (plan.estimate().plain(), plan.estimate().kernel)
+    };
+    let a = if !amp || r == 0.0 {
+        1.0
+    } else if r > plan.max_extinction() {
+        plan.exponential_amplification(r, dir)?
+    } else {
+        plan.estimate().cue_roundoff / plan.floor()
+    };
+    Ok((planned, kernel, a))
+}
+
+/// A plain fixed-point view: the plan's tables in Q format (in a frame of their own, like the
+/// cue's, so a render's stack holds only what its cue needs).
+#[inline(never)]
+fn fixed_plain<S, W>(job: &mut FixedJob<S>, plan: &Plan) -> Result<(), Error>
+where
+    S: PixelOps<Work = CQ31>,
+    W: FixedWeight + Weight<S::Spec>,
+    <W as Weight<S::Spec>>::Acc: WideAcc,
+{
+    let t = plan.axis_tables();
+    let (x, y, z) = (
+        FixedAxis::<W>::real(t[0])?,
+        FixedAxis::<W>::real(t[1])?,
+        FixedAxis::<W>::real(t[2])?,
+    );
+    job.run([&x, &y, &z])
+}
+
+/// An exponentially cued fixed-point view: the plan's per-view complex tables in Q format.
+/// Returns the widest axis's taps.
+#[inline(never)]
+fn fixed_exponential<S, W>(
+    job: &mut FixedJob<S>,
+    plan: &Plan,
+    r: f64,
+    dir: [f64; 3],
+    fit_target: f64,
+) -> Result<usize, Error>
+where
+    S: PixelOps<Work = CQ31>,
+    W: FixedWeight + Weight<S::Spec>,
+    <W as Weight<S::Spec>>::Acc: WideAcc,
+{
+    let axis = |d: usize| {
+        plan.exponential_table(d, r * dir[d], fit_target)
+            .and_then(|t| FixedAxis::<W>::complex(&t))
+    };
+    let (x, y, z) = (axis(0)?, axis(1)?, axis(2)?);
+    job.run([&x, &y, &z])?;
+    Ok(x.width().max(y.width()).max(z.width()))
 }
 
 /// The channels of one fixed-point frame.
@@ -594,12 +694,12 @@ struct FixedJob<'a, 'b, 'c, S: Sample> {
 }
 
 impl<S: PixelOps<Work = CQ31>> FixedJob<'_, '_, '_, S> {
-    fn run<W>(&mut self, axes: &[FixedAxis<W>; 3]) -> Result<(), Error>
+    fn run<W>(&mut self, axes: [&FixedAxis<W>; 3]) -> Result<(), Error>
     where
         W: FixedWeight + Weight<S::Spec>,
         <W as Weight<S::Spec>>::Acc: WideAcc,
     {
-        let refs = [&axes[0], &axes[1], &axes[2]];
+        let refs = axes;
         let (lu, lv) = (self.camera.lu, self.camera.lv);
         let cols = lu / 2 + 1;
         let n = crate::slice::slice_len(lu, lv);

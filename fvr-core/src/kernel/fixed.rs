@@ -478,6 +478,7 @@ impl<W: FixedWeight> FixedAxis<W> {
         })
     }
 
+    #[inline(never)]
     fn build(
         width: usize,
         degree: usize,
@@ -486,8 +487,16 @@ impl<W: FixedWeight> FixedAxis<W> {
         if width == 0 || width > MAX_WIDTH || degree > MAX_DEGREE {
             return Err(Error::InvalidKernel);
         }
-        // Each tap's polynomial in Chebyshev form (f64, from the f32 monomials).
-        let mut cheb = [[(0.0f64, 0.0f64); MAX_WIDTH]; MAX_DEGREE + 1];
+        // Each tap's polynomial in Chebyshev form (f64, from the f32 monomials), one tap at a
+        // time (twice: for the bound, then for the codes) to keep the frame small.
+        let cheb = |t: usize| -> [(f64, f64); MAX_DEGREE + 1] {
+            let re = to_chebyshev(degree, |p| coef(p, t).0);
+            let im = to_chebyshev(degree, |p| coef(p, t).1);
+            core::array::from_fn(|k| (re[k], if W::COMPLEX { im[k] } else { 0.0 }))
+        };
+        // Clenshaw's b_k = sum_j U_(j-k)(v) a_j, |U_n| <= n + 1: the bound of every
+        // intermediate, which the coefficient scale 2^hs keeps below 2^31 - 64.
+        let mut bound = 0.0f64;
         for t in 0..width {
             for p in 0..=degree {
                 let (r, i) = coef(p, t);
@@ -495,24 +504,9 @@ impl<W: FixedWeight> FixedAxis<W> {
                     return Err(Error::InvalidKernel);
                 }
             }
-            let re = to_chebyshev(degree, |p| coef(p, t).0);
-            let im = to_chebyshev(degree, |p| coef(p, t).1);
-            for k in 0..=degree {
-                cheb[k][t] = (re[k], if W::COMPLEX { im[k] } else { 0.0 });
-            }
-        }
-        // Clenshaw's b_k = sum_j U_(j-k)(v) a_j, |U_n| <= n + 1: the bound of every
-        // intermediate, which the coefficient scale 2^hs keeps below 2^31 - 64.
-        let mut bound = 0.0f64;
-        for t in 0..width {
+            let c = cheb(t);
             for part in 0..2 {
-                let a = |j: usize| {
-                    libm::fabs(if part == 0 {
-                        cheb[j][t].0
-                    } else {
-                        cheb[j][t].1
-                    })
-                };
+                let a = |j: usize| libm::fabs(if part == 0 { c[j].0 } else { c[j].1 });
                 for k in 0..=degree {
                     let b: f64 = (k..=degree).map(|j| (j - k + 1) as f64 * a(j)).sum();
                     bound = bound.max(b);
@@ -536,8 +530,9 @@ impl<W: FixedWeight> FixedAxis<W> {
         let hs = e - 1;
         let scale = libm::ldexp(1.0, hs);
         for t in 0..width {
+            let c = cheb(t);
             for k in 0..=degree {
-                let (r, i) = cheb[k][t];
+                let (r, i) = c[k];
                 axis.coeffs[k][t] = (libm::round(r * scale) as i32, libm::round(i * scale) as i32);
             }
         }
