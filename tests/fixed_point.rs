@@ -779,3 +779,128 @@ fn empty_and_tiny_volumes() {
         assert!(e[1] <= 1e-3 && e[2] <= 3e-3, "{dims:?}: {e:?}");
     }
 }
+
+/// The table of docs/firmware.md: 16^3, 32^3 and 64^3 demo phantoms in each format, each with
+/// the plan made for its format (`Plan::new_as`), against the phantom's closed form; RAM from
+/// `Plan::memory_as`; time single-threaded, the best of three. Run with
+/// `cargo test --test fixed_point firmware_table -- --ignored --nocapture`.
+#[test]
+#[ignore = "prints the firmware table; slow"]
+fn firmware_table() {
+    use fvr_core::phantom::{closed_form_image, demo_blobs, sample as sample_phantom};
+    use std::time::Instant;
+    fn best<T>(f: &mut dyn FnMut() -> T) -> (T, f64) {
+        let mut t = f64::INFINITY;
+        let mut r = None;
+        for _ in 0..3 {
+            let s = Instant::now();
+            r = Some(f());
+            t = t.min(s.elapsed().as_secs_f64());
+        }
+        (r.unwrap(), t)
+    }
+    fn row<S: Format>(n: usize, eps: f64, volume: &[f32], blobs: &[fvr_core::phantom::Blob]) {
+        let dims = [n; 3];
+        let r = 4.0 / n as f64;
+        let plan = Plan::new_as(
+            dims,
+            &PlanRequest {
+                max_extinction: r,
+                best_effort: true,
+                ..PlanRequest::tolerance(eps)
+            },
+            S::PRECISION,
+        )
+        .unwrap();
+        let views = [
+            View::along([0.31, 0.52, 0.79]),
+            View::along([-0.6, 0.2, 0.77]),
+        ];
+        let size = views
+            .iter()
+            .map(|v| covering_size(v, dims))
+            .max_by_key(|s| s.width)
+            .unwrap();
+        let mem = plan.memory_as(size, S::PRECISION);
+        let mut spec = vec![S::SPEC_ZERO; mem.spectrum];
+        let mut scratch = vec![S::SPEC_ZERO; mem.prepare_scratch];
+        let (_, t_prep) = best(&mut || {
+            prepare_as::<S, f32>(
+                &plan,
+                volume,
+                Background::Value(0.0),
+                &mut spec,
+                &mut scratch,
+            )
+            .unwrap()
+            .exponent()
+        });
+        let e = prepare_as::<S, f32>(
+            &plan,
+            volume,
+            Background::Value(0.0),
+            &mut spec,
+            &mut scratch,
+        )
+        .unwrap()
+        .exponent();
+        let spectrum = Spectrum::<S>::from_raw(&plan, &spec, 0.0, e).unwrap();
+        let mut ws = vec![S::WORK_ZERO; mem.workspace];
+        let mut img = vec![S::PIXEL_ZERO; mem.image];
+        let mut out = vec![0.0f32; mem.image];
+        let mut want = vec![0.0f32; mem.image];
+        let mut cells = Vec::new();
+        let mut times = Vec::new();
+        for (i, view) in views.iter().enumerate() {
+            let frame = Frame {
+                cue: cue(if i == 0 { 0.0 } else { r }),
+                ..Frame::plain(*view, size)
+            };
+            let (rendered, t) =
+                best(&mut || render_as::<S>(&spectrum, &frame, &mut img, &mut ws).unwrap());
+            pixels_to_f32::<S>(&img, rendered.exponent, &mut out);
+            let cam = Camera::new(view, size, dims).unwrap();
+            closed_form_image(blobs, &cam, frame.cue.extinction(), &mut want).unwrap();
+            let err = out
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (*a as f64 - *b as f64).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / want.iter().map(|b| (*b as f64).powi(2)).sum::<f64>().sqrt();
+            cells.push(format!("{err:.1e}"));
+            times.push(format!("{:.1}", t * 1e3));
+        }
+        let kib = |b: usize| format!("{:.1}", b as f64 / 1024.0);
+        eprintln!(
+            "| {n}^3 | {} | {eps:.0e} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} / {} |",
+            S::PRECISION,
+            plan.kernel().width,
+            kib(mem.spectrum_bytes()),
+            kib(mem.prepare_scratch_bytes()),
+            kib(mem.workspace_bytes()),
+            kib(mem.image_bytes()),
+            kib(mem.spectrum_bytes()
+                + mem.prepare_scratch_bytes().max(mem.workspace_bytes())
+                + mem.image_bytes()),
+            cells[0],
+            cells[1],
+            t_prep * 1e3,
+            times[0],
+            times[1]
+        );
+    }
+    eprintln!("| volume | format | tolerance | w | spectrum KiB | prepare scratch KiB | workspace KiB | image KiB | RAM KiB | error plain | error exp R.N=4 | prepare ms | render ms plain / exp |");
+    eprintln!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for n in [16usize, 32, 64] {
+        let dims = [n; 3];
+        let blobs = demo_blobs(dims);
+        let mut volume = vec![0.0f32; n * n * n];
+        sample_phantom(dims, &blobs, &mut volume).unwrap();
+        row::<f32>(n, 1e-3, &volume, &blobs);
+        row::<Q31>(n, 1e-3, &volume, &blobs);
+        row::<Q15>(n, 1e-3, &volume, &blobs);
+        row::<f32>(n, 1e-6, &volume, &blobs);
+        row::<Q31>(n, 1e-6, &volume, &blobs);
+    }
+}

@@ -27,7 +27,9 @@
 use crate::error::{Buffer, Error};
 use crate::fft::{self, UnsupportedLength};
 use crate::plan::{half_len, Plan};
-use crate::sample::{bit_len, f32_parts, Centre, InputScale, Precision, Sample, Voxel, ZERO_EXP};
+use crate::sample::{
+    bit_len, exps_per_element, f32_parts, Centre, InputScale, Precision, Sample, Voxel, ZERO_EXP,
+};
 use crate::spectrum::Spectrum;
 use num_complex::Complex32;
 
@@ -48,9 +50,9 @@ struct ScratchLayout {
     twiddle: usize,
     deapod: [usize; 3],
     phase: [usize; 3],
-    /// Fixed point: exponents of the x rows, then of the z lines.
+    /// Fixed point: exponents of the x rows, then of the z lines (packed `i16`s).
     exps_a: usize,
-    /// Fixed point: exponents of the y lines.
+    /// Fixed point: exponents of the y lines (packed `i16`s).
     exps_b: usize,
     total: usize,
 }
@@ -72,7 +74,9 @@ const fn layout(dims: [usize; 3], grid: [usize; 3], precision: Precision) -> Scr
     let (exps_a, exps_b) = if fixed {
         let xa = dims[1] * dims[2];
         let za = grid[1] * row;
-        (if xa > za { xa } else { za }, dims[2] * row)
+        let per = exps_per_element(precision);
+        let a = if xa > za { xa } else { za };
+        (a.div_ceil(per), (dims[2] * row).div_ceil(per))
     } else {
         (0, 0)
     };
@@ -220,7 +224,7 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
         needed: mx.max(my).max(mz),
         max: fft::MAX_LEN,
     };
-    let exp_at = |e: &[S::Spec], i: usize| S::exp_of_spec(e[i]);
+    let exp_at = |e: &[S::Spec], i: usize| S::get_exp(e, i);
 
     // x: real to complex, only for rows that hold samples.
     for iz in 0..nz {
@@ -236,7 +240,7 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
                 e_row + e_fft + extra - S::normalise(out)
             };
             if S::BLOCK_FLOAT {
-                exps_a[iz * ny + iy] = S::exp_to_spec(e);
+                S::put_exp(exps_a, iz * ny + iy, e);
             }
         }
     }
@@ -254,7 +258,7 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
             py,
             |r, jx| plane + r * row + jx,
             |r, _| exp_at(src, iz * ny + r),
-            |jx, e| dst[iz * row + jx] = S::exp_to_spec(e),
+            |jx, e| S::put_exp(dst, iz * row + jx, e),
         )
         .map_err(fft_err)?;
     }
@@ -270,7 +274,7 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
             pz,
             |r, jx| (r * my + jy) * row + jx,
             |r, jx| exp_at(src, r * row + jx),
-            |jx, e| dst[jy * row + jx] = S::exp_to_spec(e),
+            |jx, e| S::put_exp(dst, jy * row + jx, e),
         )
         .map_err(fft_err)?;
     }
@@ -278,16 +282,15 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
     // One block exponent: align every (jy, jx) line to the largest.
     let mut exponent = 0;
     if S::BLOCK_FLOAT {
-        let lines = &exps_a[..my * row];
-        let top = lines
-            .iter()
-            .map(|&e| S::exp_of_spec(e))
+        let lines = my * row;
+        let top = (0..lines)
+            .map(|i| S::get_exp(exps_a, i))
             .max()
             .unwrap_or(ZERO_EXP);
         if top != ZERO_EXP {
             exponent = top;
             for (i, v) in spectrum.iter_mut().enumerate() {
-                let e = S::exp_of_spec(lines[i % (my * row)]);
+                let e = S::get_exp(exps_a, i % lines);
                 if e < top {
                     *v = S::shr(*v, (top - e) as u32);
                 }

@@ -17,10 +17,10 @@ use crate::image::{synthesize, synthesize_as, workspace_len, workspace_len_as, P
 use crate::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
 use crate::kernel::table::MAX_WIDTH;
 use crate::kernel::view::ComplexTable;
-pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
-use crate::sample::{bit_len, scale_i64, Sample, ZERO_EXP};
-use crate::slice::{extract, extract_grid, AxisKernel, JetAxis, JetWeight, Weight};
 use crate::plan::Plan;
+pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
+use crate::sample::Sample;
+use crate::slice::{extract, extract_fixed, AxisKernel, JetAxis, JetWeight, Weight};
 use crate::spectrum::Spectrum;
 use num_complex::{Complex32, Complex64};
 
@@ -139,8 +139,8 @@ pub fn render_channels(
             } else if r > 0.0 {
                 estimate = plan.estimate().cued();
             }
-            kernel_width = f32_exponential(&mut job, plan, light, dir, r, fit_target)?
-                .unwrap_or(kernel_width);
+            kernel_width =
+                f32_exponential(&mut job, plan, light, dir, r, fit_target)?.unwrap_or(kernel_width);
         }
         DepthCue::ExponentialConvolved {
             extinction: r,
@@ -699,50 +699,8 @@ impl<S: PixelOps<Work = CQ31>> FixedJob<'_, '_, '_, S> {
         W: FixedWeight + Weight<S::Spec>,
         <W as Weight<S::Spec>>::Acc: WideAcc,
     {
-        let refs = axes;
-        let (lu, lv) = (self.camera.lu, self.camera.lv);
-        let cols = lu / 2 + 1;
-        let n = crate::slice::slice_len(lu, lv);
         for (i, (spectrum, image)) in self.spectra.iter().zip(self.images.iter_mut()).enumerate() {
-            // Each row's i64 accumulators wait in the workspace past the slice (two elements
-            // per value, bit for bit) until the row's largest is known; the row is then stored
-            // at its own exponent with one bit of headroom (the half-pixel rotation), and the
-            // rows are aligned to the largest at the end.
-            let (slice, rest) = self.workspace.split_at_mut(n);
-            let (_, rest) = rest.split_at_mut(cols);
-            let (stash, rest) = rest.split_at_mut(lv.max(cols) + cols);
-            let row_exps = &mut rest[..lv + 1];
-            let base = spectrum.exponent()
-                + axes.iter().map(|a| a.exponent()).sum::<i32>()
-                + W::LEVEL_SHIFT;
-            let split = |v: i64| CQ31::new((v >> 32) as i32, v as u32 as i32);
-            let join = |c: CQ31| ((c.re as i64) << 32) | (c.im as u32 as i64);
-            let mut max = 0u64;
-            extract_grid::<S, FixedAxis<W>>(spectrum, self.camera, refs, |ib, a, acc| {
-                let (re, im) = acc.stash();
-                stash[2 * a] = split(re);
-                stash[2 * a + 1] = split(im);
-                max = max.max(re.unsigned_abs()).max(im.unsigned_abs());
-                if a + 1 == cols {
-                    let shift = if max == 0 { 0 } else { bit_len(max) - 30 };
-                    for (b, out) in slice[ib * cols..][..cols].iter_mut().enumerate() {
-                        let q = |v: i64| scale_i64(v, -shift).clamp(-(1 << 30), 1 << 30) as i32;
-                        *out = CQ31::new(q(join(stash[2 * b])), q(join(stash[2 * b + 1])));
-                    }
-                    row_exps[ib] = CQ31::new(if max == 0 { ZERO_EXP } else { base + shift }, 0);
-                    max = 0;
-                }
-            });
-            let top = row_exps.iter().map(|e| e.re).max().unwrap_or(ZERO_EXP);
-            let slice_exp = if top == ZERO_EXP { 0 } else { top };
-            for (ib, e) in row_exps.iter().enumerate() {
-                let s = (slice_exp - e.re).max(0) as u32;
-                if s > 0 {
-                    for v in slice[ib * cols..][..cols].iter_mut() {
-                        *v = crate::sample::Fx::shr(*v, s);
-                    }
-                }
-            }
+            let slice_exp = extract_fixed(spectrum, self.camera, axes, self.workspace)?;
             // The a-posteriori roundoff estimate: white noise of one spectrum LSB per element
             // through the weights (their L2 gain), against the slice's rms (the energy is
             // summed in integers).

@@ -525,10 +525,11 @@ pub trait Sample: sealed::Sealed + Copy + Default + core::fmt::Debug + PartialEq
     fn normalise(buf: &mut [Self::Spec]) -> i32;
     /// Rounding right shift by `s` bits (identity in f32).
     fn shr(v: Self::Spec, s: u32) -> Self::Spec;
-    /// An exponent kept in a scratch element.
-    fn exp_to_spec(e: i32) -> Self::Spec;
-    /// See [`Sample::exp_to_spec`].
-    fn exp_of_spec(v: Self::Spec) -> i32;
+    /// Stores exponent `i` of a table of line exponents packed in scratch elements (as `i16`:
+    /// four per `CQ31`, two per `CQ15`; unused in f32).
+    fn put_exp(table: &mut [Self::Spec], i: usize, e: i32);
+    /// See [`Sample::put_exp`].
+    fn get_exp(table: &[Self::Spec], i: usize) -> i32;
     /// The largest component code (0 in f32).
     fn peak(data: &[Self::Spec]) -> u64;
     /// The border median of `volume` (keys kept in `store`); `None` when `store` is too short.
@@ -621,11 +622,9 @@ impl Sample for f32 {
     fn shr(v: Complex32, _: u32) -> Complex32 {
         v
     }
-    fn exp_to_spec(e: i32) -> Complex32 {
-        Complex32::new(e as f32, 0.0)
-    }
-    fn exp_of_spec(v: Complex32) -> i32 {
-        v.re as i32
+    fn put_exp(_: &mut [Complex32], _: usize, _: i32) {}
+    fn get_exp(_: &[Complex32], _: usize) -> i32 {
+        0
     }
     fn peak(_: &[Complex32]) -> u64 {
         0
@@ -708,11 +707,11 @@ macro_rules! fixed_sample {
             fn shr(v: $spec, s: u32) -> $spec {
                 Fx::shr(v, s)
             }
-            fn exp_to_spec(e: i32) -> $spec {
-                <$spec>::make(e as i64, 0)
+            fn put_exp(table: &mut [$spec], i: usize, e: i32) {
+                fx_put_exp(table, i, e)
             }
-            fn exp_of_spec(v: $spec) -> i32 {
-                v.re() as i32
+            fn get_exp(table: &[$spec], i: usize) -> i32 {
+                fx_get_exp(table, i)
             }
             fn peak(data: &[$spec]) -> u64 {
                 data.iter().fold(0, |m, v| m.max(v.absmax()))
@@ -790,6 +789,53 @@ fn fx_pack_row<V: Voxel, F: Fx>(
         *p = F::make(code(2 * m), code(2 * m + 1));
     }
     scale.exp + kx + kyz + b as i32 + s
+}
+
+/// Exponents per element of a packed exponent table: `i16`s, four per CQ31, two per CQ15.
+pub(crate) const fn exps_per_element(precision: Precision) -> usize {
+    match precision {
+        Precision::F32 => 1,
+        Precision::Q31 => 4,
+        Precision::Q15 => 2,
+    }
+}
+
+fn fx_put_exp<F: Fx>(table: &mut [F], i: usize, e: i32) {
+    let e = e.clamp(i16::MIN as i32, i16::MAX as i32) as i64 & 0xFFFF;
+    if F::BITS == 31 {
+        let (k, j) = (i / 4, i % 4);
+        let v = table[k];
+        let part = if j < 2 { v.re() } else { v.im() } as u32 as i64;
+        let sh = 16 * (j % 2);
+        let part = (part & !(0xFFFF << sh)) | (e << sh);
+        let part = part as u32 as i32 as i64;
+        table[k] = if j < 2 {
+            F::make(part, v.im())
+        } else {
+            F::make(v.re(), part)
+        };
+    } else {
+        let (k, j) = (i / 2, i % 2);
+        let v = table[k];
+        let e = e as u16 as i16 as i64;
+        table[k] = if j == 0 {
+            F::make(e, v.im())
+        } else {
+            F::make(v.re(), e)
+        };
+    }
+}
+
+fn fx_get_exp<F: Fx>(table: &[F], i: usize) -> i32 {
+    if F::BITS == 31 {
+        let (k, j) = (i / 4, i % 4);
+        let v = table[k];
+        let part = if j < 2 { v.re() } else { v.im() } as u32;
+        (part >> (16 * (j % 2))) as u16 as i16 as i32
+    } else {
+        let v = table[i / 2];
+        (if i.is_multiple_of(2) { v.re() } else { v.im() }) as i32
+    }
 }
 
 /// Shifts `buf` left until its largest component is in `[2^(B-1), 2^B)`; returns the shift.
@@ -1069,6 +1115,21 @@ mod tests {
         for (i, v) in [-70000i32, 65535, -1, i32::MIN].into_iter().enumerate() {
             k.set(i, v);
             assert_eq!(k.get(i), v);
+        }
+    }
+
+    #[test]
+    fn packed_exponents_round_trip() {
+        let mut a = std::vec![CQ31::ZERO; 3];
+        let mut b = std::vec![CQ15::ZERO; 6];
+        let vals = [-16384, 7, -1, 300, 0, -200, 32767, -32768, 5, 6, 11, -12];
+        for (i, &e) in vals.iter().enumerate() {
+            fx_put_exp(&mut a, i, e);
+            fx_put_exp(&mut b, i, e);
+        }
+        for (i, &e) in vals.iter().enumerate() {
+            assert_eq!(fx_get_exp(&a, i), e);
+            assert_eq!(fx_get_exp(&b, i), e);
         }
     }
 

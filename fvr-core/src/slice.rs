@@ -26,9 +26,11 @@
 
 use crate::camera::Camera;
 use crate::error::{Buffer, Error};
+use crate::fixed::CQ31;
+use crate::kernel::fixed::{FixedAxis, FixedWeight, WideAcc};
 use crate::kernel::table::{KernelTable, MAX_WIDTH};
 use crate::kernel::view::ComplexTable;
-use crate::sample::Sample;
+use crate::sample::{bit_len, scale_i64, Fx, Sample, ZERO_EXP};
 use crate::spectrum::Spectrum;
 use num_complex::Complex32;
 
@@ -414,6 +416,74 @@ pub fn extract_grid<S, A>(
             }
         }
     }
+}
+
+/// The fixed-point slice stage: fills the slice at the front of `workspace` (at least
+/// [`crate::image::workspace_len_as`] elements for the camera) with Q interpolated by the Q
+/// tables `axes`, and returns the slice's block exponent (element codes stand for
+/// `code * 2^exponent`), ready for [`crate::image::synthesize_as`].
+///
+/// Each row's accumulators wait in the workspace past the slice (an `i64` pair per point, two
+/// elements each, bit for bit) until the row's largest is known; the row is stored at its own
+/// exponent with one bit of headroom (for the half-pixel rotation), and the rows are aligned
+/// to the largest at the end.
+pub fn extract_fixed<S, W>(
+    spectrum: &Spectrum<S>,
+    camera: &Camera,
+    axes: [&FixedAxis<W>; 3],
+    workspace: &mut [CQ31],
+) -> Result<i32, Error>
+where
+    S: Sample,
+    W: FixedWeight + Weight<S::Spec>,
+    <W as Weight<S::Spec>>::Acc: WideAcc,
+{
+    let (lu, lv) = (camera.lu, camera.lv);
+    let cols = lu / 2 + 1;
+    let n = slice_len(lu, lv);
+    let needed = crate::image::workspace_len_as(lu, lv, crate::sample::Precision::Q31);
+    if workspace.len() < needed {
+        return Err(Error::BufferSize {
+            buffer: Buffer::Workspace,
+            needed,
+            got: workspace.len(),
+        });
+    }
+    let (slice, rest) = workspace.split_at_mut(n);
+    let (_, rest) = rest.split_at_mut(cols);
+    let (stash, rest) = rest.split_at_mut(lv.max(cols) + cols);
+    let row_exps = &mut rest[..lv + 1];
+    let base =
+        spectrum.exponent() + axes.iter().map(|a| a.exponent()).sum::<i32>() + W::LEVEL_SHIFT;
+    let split = |v: i64| CQ31::new((v >> 32) as i32, v as u32 as i32);
+    let join = |c: CQ31| ((c.re as i64) << 32) | (c.im as u32 as i64);
+    let mut max = 0u64;
+    extract_grid::<S, FixedAxis<W>>(spectrum, camera, axes, |ib, a, acc| {
+        let (re, im) = acc.stash();
+        stash[2 * a] = split(re);
+        stash[2 * a + 1] = split(im);
+        max = max.max(re.unsigned_abs()).max(im.unsigned_abs());
+        if a + 1 == cols {
+            let shift = if max == 0 { 0 } else { bit_len(max) - 30 };
+            for (b, out) in slice[ib * cols..][..cols].iter_mut().enumerate() {
+                let q = |v: i64| scale_i64(v, -shift).clamp(-(1 << 30), 1 << 30) as i32;
+                *out = CQ31::new(q(join(stash[2 * b])), q(join(stash[2 * b + 1])));
+            }
+            row_exps[ib] = CQ31::new(if max == 0 { ZERO_EXP } else { base + shift }, 0);
+            max = 0;
+        }
+    });
+    let top = row_exps.iter().map(|e| e.re).max().unwrap_or(ZERO_EXP);
+    let slice_exp = if top == ZERO_EXP { 0 } else { top };
+    for (ib, e) in row_exps.iter().enumerate() {
+        let s = (slice_exp - e.re).max(0) as u32;
+        if s > 0 {
+            for v in slice[ib * cols..][..cols].iter_mut() {
+                *v = Fx::shr(*v, s);
+            }
+        }
+    }
+    Ok(slice_exp)
 }
 
 /// Where a point's taps start on each axis, its fractional offsets, and the symmetries used to

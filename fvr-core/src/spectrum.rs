@@ -103,7 +103,8 @@ impl<'a, S: Sample> Spectrum<'a, S> {
         (self.centre.mantissa, self.centre.exponent)
     }
 
-    pub(crate) fn centre(&self) -> Centre {
+    /// The background as the image stage takes it ([`crate::image::synthesize_as`]).
+    pub fn centre(&self) -> Centre {
         self.centre
     }
 

@@ -177,9 +177,10 @@ impl BoxTerm {
         if self.extinction == 0 {
             return Some((m, e));
         }
-        let z = ((self.extinction as i128 * len as i128) >> 32) as i64;
+        let clamp = |v: i128| v.clamp(i64::MIN as i128, i64::MAX as i128) as i64;
+        let z = clamp((self.extinction as i128 * len as i128) >> 32);
         let (m, e) = norm(m * one_minus_exp_over(z), e - 62);
-        let x0 = ((self.extinction as i128 * t0 as i128) >> 32) as i64;
+        let x0 = clamp((self.extinction as i128 * t0 as i128) >> 32);
         let (me, n) = exp_neg(x0);
         Some(norm(m * me, e - 62 - n))
     }

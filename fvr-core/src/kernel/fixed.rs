@@ -495,7 +495,8 @@ impl<W: FixedWeight> FixedAxis<W> {
             core::array::from_fn(|k| (re[k], if W::COMPLEX { im[k] } else { 0.0 }))
         };
         // Clenshaw's b_k = sum_j U_(j-k)(v) a_j, |U_n| <= n + 1: the bound of every
-        // intermediate, which the coefficient scale 2^hs keeps below 2^31 - 64.
+        // intermediate, which the coefficient scale 2^hs keeps below 2^31 - 2^12 (room for the
+        // coefficients' and the steps' rounding; `b v` stays inside i64 regardless).
         let mut bound = 0.0f64;
         for t in 0..width {
             for p in 0..=degree {
@@ -526,7 +527,7 @@ impl<W: FixedWeight> FixedAxis<W> {
         if bound == 0.0 {
             return Ok(axis);
         }
-        let (_, e) = libm::frexp(((1u64 << 31) - 64) as f64 / bound);
+        let (_, e) = libm::frexp(((1u64 << 31) - (1 << 12)) as f64 / bound);
         let hs = e - 1;
         let scale = libm::ldexp(1.0, hs);
         for t in 0..width {
@@ -537,8 +538,8 @@ impl<W: FixedWeight> FixedAxis<W> {
             }
         }
         // A rigorous bound of sum_t max_u |h_t(u)| in table codes: |p(v)| <= sum_k |a_k| on
-        // [-1, 1] (tight for smooth weights), plus the recurrence's rounding (one LSB per step
-        // and the final rounding).
+        // [-1, 1] (tight for smooth weights), plus the recurrence's rounding (half an LSB per
+        // step, carried by U_(k-1) with |U_(k-1)| <= k: below (degree + 1)^2 in all).
         let mut l1h = 0u64;
         for t in 0..width {
             let (mut re, mut im) = (0.0f64, 0.0f64);
@@ -547,7 +548,7 @@ impl<W: FixedWeight> FixedAxis<W> {
                 im += libm::fabs(axis.coeffs[k][t].1 as f64);
             }
             let peak = libm::sqrt(re * re + im * im);
-            l1h += libm::ceil(peak) as u64 + 3 * degree as u64 + 2;
+            l1h += libm::ceil(peak) as u64 + ((degree + 1) * (degree + 1)) as u64 + 2;
         }
         // Weight codes: out_shift with l1h * 2^out_shift <= target.
         let out_shift = bit_len(W::L1_TARGET) - 1 - bit_len(l1h);
