@@ -435,21 +435,19 @@ fn faint_input_keeps_precision() {
         let img: Vec<f32> = img.iter().map(|v| v / 32767.0).collect();
         worst[4][2] = worst[4][2].max(rel_l2(&img, &exact));
     }
-    for (k, name) in [
-        "f32 full",
-        "f32 faint",
-        "i16 full",
-        "i16 faint",
-        "naive i16 codes of f32 faint",
-    ]
-    .iter()
-    .enumerate()
+    for (k, name) in ["f32 full", "f32 faint", "i16 full", "i16 faint"]
+        .iter()
+        .enumerate()
     {
         eprintln!(
             "table: faint test, {name}: f32 {:.2e} q31 {:.2e} q15 {:.2e}",
             worst[k][0], worst[k][1], worst[k][2]
         );
     }
+    eprintln!(
+        "table: faint test, control (naive Q15 codes of the faint f32 volume): q15 {:.2e}",
+        worst[4][2]
+    );
     for f in 1..3 {
         // Faint vs full scale, for f32 input and for integer codes.
         assert!(
