@@ -9,9 +9,13 @@
 //!   `2..=4096` ([`fft_q31`], [`fft_q15`]), real-input forward transforms
 //!   producing the `N/2 + 1` bins of the Hermitian half spectrum
 //!   ([`rfft_q31`], [`rfft_q15`]) and their complex-to-real inverses
-//!   ([`irfft_q31`], [`irfft_q15`]).
+//!   ([`irfft_q31`], [`irfft_q15`]), also on data packed in place
+//!   ([`rfft_packed_q31`], [`irfft_packed_q31`] and the Q15 pair).
 //! * [`tables`]: the single quarter-wave Q31 twiddle table (4100 bytes of
-//!   flash) that serves every size and both formats.
+//!   flash) that serves every size and both formats, and [`cis_q31`], any
+//!   unit phase in Q1.31 from it (integer only).
+//! * [`boxterm`]: the background's box term of a fixed-point image, in
+//!   integer arithmetic (used by the renderer's fixed-point image stage).
 //!
 //! Every transform returns a block exponent `e` with `true result =
 //! output * 2^e`; the scaling is decided per stage from the data, so a faint
