@@ -123,6 +123,12 @@ pub enum Error {
         /// Its column.
         col: usize,
     },
+    /// The request is valid but not supported by this path (e.g. a depth cue or shading the
+    /// fixed-point renderer does not implement).
+    Unsupported {
+        /// What is not supported.
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for Error {
@@ -197,6 +203,7 @@ impl fmt::Display for Error {
                 f,
                 "the volume's spectrum overflows f32: its samples are too large; scale them down"
             ),
+            Error::Unsupported { what } => write!(f, "not supported: {what}"),
             Error::ImageOverflow { row, col } => write!(
                 f,
                 "pixel ({row}, {col}) overflows f32: the extinction or the sample values are too large"

@@ -3,14 +3,24 @@
 //! The frame's cue decides the per-axis kernels (see [`crate::cue`]): the plan's real table
 //! for plain views, complex tables for the exponential cue, derivative jets for the linear and
 //! Taylor cues. Only what the frame asks for is computed: a plain view does no cue work.
+//!
+//! [`render`] and [`render_channels`] are the f32 path (every cue, shading). [`render_as`] and
+//! [`render_channels_as`] render in any [`Format`] (`f32`, [`Q31`], [`Q15`]): the fixed-point
+//! formats support the plain view and the exponential cue (the complex-shifted slice), grey or
+//! one image per colour channel, and return each image's block exponent.
 
 use crate::camera::{Camera, ImageSize, View};
 use crate::cue::{DepthCue, Light};
 use crate::error::{Buffer, Error};
-use crate::image::{synthesize, workspace_len};
+use crate::fixed::{CQ31, Q15, Q31};
+use crate::image::{synthesize, synthesize_as, workspace_len, workspace_len_as, PixelOps};
+use crate::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
 use crate::kernel::table::MAX_WIDTH;
 use crate::kernel::view::ComplexTable;
-use crate::slice::{extract, AxisKernel, JetAxis, JetWeight, Weight};
+use crate::plan::Plan;
+pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
+use crate::sample::Sample;
+use crate::slice::{extract, extract_fixed, AxisKernel, JetAxis, JetWeight, Weight};
 use crate::spectrum::Spectrum;
 use num_complex::{Complex32, Complex64};
 
@@ -128,23 +138,17 @@ pub fn render_channels(
         }
         cue => cue,
     };
+    // Each cue's kernels live in their own (not inlined) function, so a frame's stack holds only
+    // what its cue needs (the jets' tables alone take ~70 KB).
     match cue {
         DepthCue::None => {
             estimate = view_estimate(spectra, &cue, dir, None);
-            let finish = shading(light, dir, 0.0);
-            job.run(plan.axis_tables(), |v, k| finish(*v, k))?;
+            f32_plain(&mut job, plan, light, dir)?
         }
         DepthCue::Exponential { extinction: r } => {
-            let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
-            let axes = [axes[0]?, axes[1]?, axes[2]?];
-            estimate = view_estimate(spectra, &cue, dir, Some(&axes));
-            if r > plan.max_extinction() {
-                // Beyond what the plan was chosen for: the view's own estimate decides.
-                check(plan, estimate)?;
-            }
-            kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
-            let finish = shading(light, dir, r);
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
+            let (width, view) = f32_exponential(&mut job, plan, light, dir, r, fit_target)?;
+            estimate = view;
+            kernel_width = width.unwrap_or(kernel_width);
         }
         DepthCue::ExponentialConvolved {
             extinction: r,
@@ -156,52 +160,15 @@ pub fn render_channels(
                 width
             };
             kernel_width = w;
-            let axes = [0, 1, 2].map(|d| {
-                ComplexTable::convolved(
-                    plan.table(),
-                    r * dir[d],
-                    plan.dims()[d],
-                    plan.grid()[d],
-                    w,
-                    plan.table().degree(),
-                    fit_target,
-                )
-            });
-            let axes = [axes[0]?.0, axes[1]?.0, axes[2]?.0];
-            let finish = shading(light, dir, r);
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
+            f32_convolved(&mut job, plan, light, dir, r, w, fit_target)?;
         }
         DepthCue::Linear { average, slope } => {
-            // Jets in the depth variable: coefficient 1 is the transform of q t.
-            let axes = jet_axes(plan, dir, 1.0, 2)?;
-            let finish = shading_jet(light, dir, |c: &JetWeight| {
-                (
-                    c.c[0] * average as f32 + c.c[1] * slope as f32,
-                    c.c[0] * slope as f32,
-                )
-            });
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))?;
+            f32_linear(&mut job, plan, light, dir, average, slope)?
         }
         DepthCue::Taylor {
             extinction: r,
             order,
-        } => {
-            // Jets scaled by -R: the Taylor polynomial is the sum of the coefficients, its
-            // derivative (for shading) -R times the sum of all but the last.
-            let axes = jet_axes(plan, dir, -r, order + 1)?;
-            let finish = shading_jet(light, dir, |c: &JetWeight| {
-                let mut sum = Complex32::new(0.0, 0.0);
-                let mut lower = Complex32::new(0.0, 0.0);
-                for m in 0..=order {
-                    sum += c.c[m];
-                    if m < order {
-                        lower += c.c[m];
-                    }
-                }
-                (sum, lower * (-r) as f32)
-            });
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))?;
-        }
+        } => f32_taylor(&mut job, plan, light, dir, r, order)?,
     }
     Ok(FrameReport {
         camera,
@@ -221,11 +188,15 @@ struct Channels<'a, 'b, 'c> {
 }
 
 impl Channels<'_, '_, '_> {
-    fn run<A: AxisKernel>(
+    fn run<A>(
         &mut self,
         axes: [&A; 3],
         finish: impl Fn(&<A::W as Weight>::Acc, [f64; 3]) -> Complex32,
-    ) -> Result<(), Error> {
+    ) -> Result<(), Error>
+    where
+        A: AxisKernel<Offset = f32>,
+        A::W: Weight,
+    {
         for (spectrum, image) in self.spectra.iter().zip(self.images.iter_mut()) {
             extract(spectrum, self.camera, axes, &finish, self.workspace)?;
             let background = (spectrum.background() as f64 * self.ambient) as f32;
@@ -264,6 +235,108 @@ fn view_estimate(
         .iter()
         .map(|s| s.plan().frame_estimate(s.profile(), cue, dir, exponential))
         .fold(0.0, f64::max)
+}
+
+type Lit = Option<(Light, [f64; 3])>;
+
+#[inline(never)]
+fn f32_plain(job: &mut Channels, plan: &Plan, light: Lit, dir: [f64; 3]) -> Result<(), Error> {
+    let finish = shading(light, dir, 0.0);
+    job.run(plan.axis_tables(), |v, k| finish(*v, k))
+}
+
+/// Returns the widest axis's taps and the view's estimate; a view beyond the plan's extinction
+/// is refused when its own estimate misses the tolerance.
+#[inline(never)]
+fn f32_exponential(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    r: f64,
+    fit_target: f64,
+) -> Result<(Option<usize>, f64), Error> {
+    let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+    let axes = [axes[0]?, axes[1]?, axes[2]?];
+    let estimate = view_estimate(job.spectra, job.cue, dir, Some(&axes));
+    if r > plan.max_extinction() {
+        check(plan, estimate)?;
+    }
+    let finish = shading(light, dir, r);
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
+    Ok((axes.iter().map(|a| a.width()).max(), estimate))
+}
+
+#[inline(never)]
+fn f32_convolved(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    r: f64,
+    w: usize,
+    fit_target: f64,
+) -> Result<(), Error> {
+    let axes = [0, 1, 2].map(|d| {
+        ComplexTable::convolved(
+            plan.table(),
+            r * dir[d],
+            plan.dims()[d],
+            plan.grid()[d],
+            w,
+            plan.table().degree(),
+            fit_target,
+        )
+    });
+    let axes = [axes[0]?.0, axes[1]?.0, axes[2]?.0];
+    let finish = shading(light, dir, r);
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))
+}
+
+#[inline(never)]
+fn f32_linear(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    average: f64,
+    slope: f64,
+) -> Result<(), Error> {
+    // Jets in the depth variable: coefficient 1 is the transform of q t.
+    let axes = jet_axes(plan, dir, 1.0, 2)?;
+    let finish = shading_jet(light, dir, |c: &JetWeight| {
+        (
+            c.c[0] * average as f32 + c.c[1] * slope as f32,
+            c.c[0] * slope as f32,
+        )
+    });
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))
+}
+
+#[inline(never)]
+fn f32_taylor(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    r: f64,
+    order: usize,
+) -> Result<(), Error> {
+    // Jets scaled by -R: the Taylor polynomial is the sum of the coefficients, its derivative
+    // (for shading) -R times the sum of all but the last.
+    let axes = jet_axes(plan, dir, -r, order + 1)?;
+    let finish = shading_jet(light, dir, |c: &JetWeight| {
+        let mut sum = Complex32::new(0.0, 0.0);
+        let mut lower = Complex32::new(0.0, 0.0);
+        for m in 0..=order {
+            sum += c.c[m];
+            if m < order {
+                lower += c.c[m];
+            }
+        }
+        (sum, lower * (-r) as f32)
+    });
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))
 }
 
 fn check(plan: &crate::plan::Plan, estimate: f64) -> Result<(), Error> {
@@ -345,4 +418,409 @@ pub fn render_plain(
     workspace: &mut [Complex32],
 ) -> Result<Camera, Error> {
     render(spectrum, &Frame::plain(*view, size), image, workspace).map(|r| r.camera)
+}
+
+/// A sample format the whole pipeline runs in: `f32`, [`Q31`] or [`Q15`] (sealed). Generic code
+/// (a command line's `--precision`) can be written once over `S: Format`.
+pub trait Format: PixelOps {
+    /// Renders `frame` of every spectrum into `images`, each image's block exponent into
+    /// `exponents` (0 for f32). See [`render_channels_as`].
+    #[doc(hidden)]
+    fn render_frame(
+        spectra: &[&Spectrum<Self>],
+        frame: &Frame,
+        images: &mut [&mut [Self::Pixel]],
+        exponents: &mut [i32],
+        workspace: &mut [Self::Work],
+    ) -> Result<FrameReport, Error>;
+}
+
+impl Format for f32 {
+    fn render_frame(
+        spectra: &[&Spectrum<f32>],
+        frame: &Frame,
+        images: &mut [&mut [f32]],
+        exponents: &mut [i32],
+        workspace: &mut [Complex32],
+    ) -> Result<FrameReport, Error> {
+        if exponents.len() < spectra.len() {
+            return Err(Error::SpectrumMismatch);
+        }
+        let report = render_channels(spectra, frame, images, workspace)?;
+        exponents[..spectra.len()].fill(0);
+        Ok(report)
+    }
+}
+
+impl Format for Q31 {
+    fn render_frame(
+        spectra: &[&Spectrum<Q31>],
+        frame: &Frame,
+        images: &mut [&mut [Q31]],
+        exponents: &mut [i32],
+        workspace: &mut [CQ31],
+    ) -> Result<FrameReport, Error> {
+        render_fixed::<Q31, W31, CW31>(spectra, frame, images, exponents, workspace)
+    }
+}
+
+impl Format for Q15 {
+    fn render_frame(
+        spectra: &[&Spectrum<Q15>],
+        frame: &Frame,
+        images: &mut [&mut [Q15]],
+        exponents: &mut [i32],
+        workspace: &mut [CQ31],
+    ) -> Result<FrameReport, Error> {
+        render_fixed::<Q15, W15, CW15>(spectra, frame, images, exponents, workspace)
+    }
+}
+
+/// One image rendered in some format: what [`render`] reports, and the image's block exponent
+/// (pixel code `p` stands for `p * 2^exponent`; 0 for f32).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rendered {
+    /// Camera, kernel width, estimate.
+    pub report: FrameReport,
+    /// The image's block exponent.
+    pub exponent: i32,
+}
+
+/// Renders `frame` into `image` in the format `S` (`f32`, [`Q31`] or [`Q15`]): `image` holds
+/// `width * height` pixels (row 0 at the top), `workspace` at least
+/// `plan.memory_for_view_as(view, size, S::PRECISION).workspace` elements.
+///
+/// Fixed point supports `DepthCue::None` and `DepthCue::Exponential` without a light (other
+/// cues and shading are [`Error::Unsupported`]). Use [`pixels_to_f32`] to read the result.
+pub fn render_as<S: Format>(
+    spectrum: &Spectrum<S>,
+    frame: &Frame,
+    image: &mut [S::Pixel],
+    workspace: &mut [S::Work],
+) -> Result<Rendered, Error> {
+    let mut exponent = [0i32; 1];
+    let report = S::render_frame(&[spectrum], frame, &mut [image], &mut exponent, workspace)?;
+    Ok(Rendered {
+        report,
+        exponent: exponent[0],
+    })
+}
+
+/// [`render_channels`] in any format: the same frame of several spectra prepared with one plan
+/// (the channels of a colour scene), the per-view kernels built once. `exponents[i]` receives
+/// image `i`'s block exponent (each channel has its own; see [`pixels_to_f32`]).
+pub fn render_channels_as<S: Format>(
+    spectra: &[&Spectrum<S>],
+    frame: &Frame,
+    images: &mut [&mut [S::Pixel]],
+    exponents: &mut [i32],
+    workspace: &mut [S::Work],
+) -> Result<FrameReport, Error> {
+    S::render_frame(spectra, frame, images, exponents, workspace)
+}
+
+/// Converts pixel codes with their block exponent to f32 values (display, comparison).
+pub fn pixels_to_f32<S: Sample>(pixels: &[S::Pixel], exponent: i32, out: &mut [f32]) {
+    for (o, p) in out.iter_mut().zip(pixels) {
+        *o = S::pixel_to_f32(*p, exponent);
+    }
+}
+
+/// The a-posteriori roundoff estimate of a fixed-point image adds, in quadrature, the relative
+/// errors of each rounding the pipeline makes (`FixedJob::run` measures the data-dependent
+/// parts per view):
+///
+/// - the spectrum's block floating point: each line's rounding is relative to its own scale,
+///   so where a slice passes (through the large low-frequency lines) the spectrum carries
+///   `BFP_NSR * 2^-B * sqrt(stages)` relative noise, `B` the format's bits and `stages` the
+///   radix-2 stages of the three prepare FFTs (the classical BFP noise-to-signal law; the
+///   constant measured at 1.4 on 32^3 blobs by rendering the Q15 spectrum through the f32
+///   path, 1.8e-4 there, and taken with a margin);
+/// - white noise of [`NOISE_LSB`] spectrum LSBs per element through the weights, against the
+///   slice's rms: the last rounding alone measured 0.32-0.45 LSB rms against a Q31 spectrum,
+///   but the exponential cue's cancelling weights on the sphere-and-slab volume needed 1.34
+///   LSB to cover their views (32^3, Q15, 40 views), hence 2;
+/// - the weights' own quantization ([`crate::kernel::fixed::FixedAxis::quantization`], the
+///   worst offset's, summed over the axes, times [`WEIGHT_MARGIN`]): ~2e-4 per axis for
+///   15-bit weights, measured to add 5.4e-4 to the axis-aligned Q15 views of 32^3 blobs
+///   (every point there shares one offset per axis);
+/// - the rounding of the slice and pixel codes (one LSB against their rms);
+/// - the plan's kernel part, and Q31's small constant floor (its other roundings).
+pub const BFP_NSR: f64 = 2.0;
+/// Spectrum LSBs of white noise per element in the a-posteriori estimate (see [`BFP_NSR`]).
+pub const NOISE_LSB: f64 = 2.0;
+/// Margin on the weights' measured quantization in the a-posteriori estimate (see
+/// [`BFP_NSR`]): the quantization is sampled at 65 offsets, not every one.
+pub const WEIGHT_MARGIN: f64 = 1.5;
+
+/// The fixed-point renderer: per-view Q tables, integer slice, Q31 image stage.
+fn render_fixed<S, WR, WC>(
+    spectra: &[&Spectrum<S>],
+    frame: &Frame,
+    images: &mut [&mut [S::Pixel]],
+    exponents: &mut [i32],
+    workspace: &mut [CQ31],
+) -> Result<FrameReport, Error>
+where
+    S: PixelOps<Work = CQ31>,
+    WR: FixedWeight + Weight<S::Spec>,
+    WC: FixedWeight + Weight<S::Spec>,
+    <WR as Weight<S::Spec>>::Acc: WideAcc,
+    <WC as Weight<S::Spec>>::Acc: WideAcc,
+{
+    let Some(first) = spectra.first() else {
+        return Err(Error::SpectrumMismatch);
+    };
+    let plan = first.plan();
+    if images.len() != spectra.len()
+        || exponents.len() < spectra.len()
+        || spectra.iter().any(|s| {
+            s.plan().dims() != plan.dims()
+                || s.plan().grid() != plan.grid()
+                || s.plan().kernel() != plan.kernel()
+        })
+    {
+        return Err(Error::SpectrumMismatch);
+    }
+    frame.cue.validate()?;
+    if frame.light.is_some() {
+        return Err(Error::Unsupported {
+            what: "shading in fixed point",
+        });
+    }
+    let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
+    let needed = workspace_len_as(camera.lu, camera.lv, S::PRECISION);
+    if workspace.len() < needed {
+        return Err(Error::BufferSize {
+            buffer: Buffer::Workspace,
+            needed,
+            got: workspace.len(),
+        });
+    }
+    let size = frame.size;
+    for image in images.iter() {
+        if image.len() < size.width * size.height {
+            return Err(Error::BufferSize {
+                buffer: Buffer::Image,
+                needed: size.width * size.height,
+                got: image.len(),
+            });
+        }
+    }
+    let floor = crate::plan::floor_of(S::PRECISION);
+    let dir = camera.dir;
+    let fit_target = (plan.tolerance() * 0.02).max(2e-8);
+    // A plan made for this format already carries its floor; another plan's estimate gets it
+    // added, grown by the cue's amplification (its weights cancel more than plain ones).
+    let same = plan.precision() == S::PRECISION;
+    let estimate_of = |planned: f64, amp: f64| -> Result<f64, Error> {
+        let e = if same {
+            planned
+        } else {
+            let roundoff = floor * amp.max(1.0);
+            libm::sqrt(planned * planned + roundoff * roundoff)
+        };
+        check(plan, e)?;
+        Ok(e)
+    };
+    // After the render: the terms of [`BFP_NSR`].
+    let fixed_floor = if S::PRECISION == crate::sample::Precision::Q31 {
+        floor
+    } else {
+        0.0
+    };
+    let stages: f64 = plan.grid().iter().map(|&n| libm::log2(n as f64)).sum();
+    let bfp = BFP_NSR * libm::ldexp(libm::sqrt(stages), S::PIXEL_SHIFT - 31);
+    let a_posteriori = |kernel: f64, job: &FixedJob<S>| {
+        let terms = [
+            kernel,
+            fixed_floor,
+            bfp,
+            NOISE_LSB * job.roundoff,
+            WEIGHT_MARGIN * job.weights,
+            job.store,
+            job.pixel,
+        ];
+        libm::sqrt(terms.iter().map(|t| t * t).sum())
+    };
+    let mut job = FixedJob::<S> {
+        spectra,
+        images,
+        exponents,
+        camera: &camera,
+        cue: &frame.cue,
+        workspace,
+        roundoff: 0.0,
+        weights: 0.0,
+        store: 0.0,
+        pixel: 0.0,
+    };
+    match frame.cue {
+        DepthCue::None => {
+            estimate_of(plan.estimate().plain(), 1.0)?;
+            fixed_plain::<S, WR>(&mut job, plan)?;
+            Ok(FrameReport {
+                camera,
+                kernel_width: plan.kernel().width,
+                estimate: a_posteriori(plan.estimate().kernel, &job),
+            })
+        }
+        DepthCue::Exponential { extinction: r } => {
+            let (planned, kernel, amp) = cue_estimates(plan, r, dir, !same)?;
+            estimate_of(planned, amp)?;
+            let kernel_width = fixed_exponential::<S, WC>(&mut job, plan, r, dir, fit_target)?;
+            Ok(FrameReport {
+                camera,
+                kernel_width,
+                estimate: a_posteriori(kernel, &job),
+            })
+        }
+        _ => Err(Error::Unsupported {
+            what: "this depth cue in fixed point (plain and exponential only)",
+        }),
+    }
+}
+
+/// The plan's estimates of a view cued with extinction `r` along `dir`: (the whole estimate,
+/// its kernel part, and when `amp` the roundoff amplification, else 1). Out of line: the
+/// least-squares work behind them needs stack the rest of a render does not.
+#[inline(never)]
+fn cue_estimates(plan: &Plan, r: f64, dir: [f64; 3], amp: bool) -> Result<(f64, f64, f64), Error> {
+    let (planned, kernel) = if r > plan.max_extinction() {
+        let e = plan.exponential_estimate(r, dir)?;
+        (e, e)
+    } else if r > 0.0 {
+        (plan.estimate().cued(), plan.estimate().cue_kernel)
+    } else {
+        (plan.estimate().plain(), plan.estimate().kernel)
+    };
+    let a = if !amp || r == 0.0 {
+        1.0
+    } else if r > plan.max_extinction() {
+        plan.exponential_amplification(r, dir)?
+    } else {
+        plan.estimate().cue_roundoff / plan.floor()
+    };
+    Ok((planned, kernel, a))
+}
+
+/// A plain fixed-point view: the plan's tables in Q format (in a frame of their own, like the
+/// cue's, so a render's stack holds only what its cue needs).
+#[inline(never)]
+fn fixed_plain<S, W>(job: &mut FixedJob<S>, plan: &Plan) -> Result<(), Error>
+where
+    S: PixelOps<Work = CQ31>,
+    W: FixedWeight + Weight<S::Spec>,
+    <W as Weight<S::Spec>>::Acc: WideAcc,
+{
+    let t = plan.axis_tables();
+    let (x, y, z) = (
+        FixedAxis::<W>::real(t[0])?,
+        FixedAxis::<W>::real(t[1])?,
+        FixedAxis::<W>::real(t[2])?,
+    );
+    job.run([&x, &y, &z])
+}
+
+/// An exponentially cued fixed-point view: the plan's per-view complex tables in Q format.
+/// Returns the widest axis's taps.
+#[inline(never)]
+fn fixed_exponential<S, W>(
+    job: &mut FixedJob<S>,
+    plan: &Plan,
+    r: f64,
+    dir: [f64; 3],
+    fit_target: f64,
+) -> Result<usize, Error>
+where
+    S: PixelOps<Work = CQ31>,
+    W: FixedWeight + Weight<S::Spec>,
+    <W as Weight<S::Spec>>::Acc: WideAcc,
+{
+    let axis = |d: usize| {
+        plan.exponential_table(d, r * dir[d], fit_target)
+            .and_then(|t| FixedAxis::<W>::complex(&t))
+    };
+    let (x, y, z) = (axis(0)?, axis(1)?, axis(2)?);
+    job.run([&x, &y, &z])?;
+    Ok(x.width().max(y.width()).max(z.width()))
+}
+
+/// The channels of one fixed-point frame.
+struct FixedJob<'a, 'b, 'c, S: Sample> {
+    spectra: &'a [&'a Spectrum<'a, S>],
+    images: &'b mut [&'c mut [S::Pixel]],
+    exponents: &'b mut [i32],
+    camera: &'a Camera,
+    cue: &'a DepthCue,
+    workspace: &'b mut [CQ31],
+    /// The largest a-posteriori roundoff estimate over the channels (see `run`).
+    roundoff: f64,
+    /// The relative error the weights' quantization adds: the axes' in quadrature.
+    weights: f64,
+    /// The largest relative rounding of the slice codes over the channels: one LSB against
+    /// their rms (the slice exponent comes from an a-priori bound, which the exponential cue's
+    /// cancelling weights can put far above the values).
+    store: f64,
+    /// The largest relative rounding of the pixel codes over the channels: one LSB per pixel
+    /// (two roundings: the row's, then the image's alignment) against the image's norm.
+    pixel: f64,
+}
+
+impl<S: PixelOps<Work = CQ31>> FixedJob<'_, '_, '_, S> {
+    fn run<W>(&mut self, axes: [&FixedAxis<W>; 3]) -> Result<(), Error>
+    where
+        W: FixedWeight + Weight<S::Spec>,
+        <W as Weight<S::Spec>>::Acc: WideAcc,
+    {
+        for (i, (spectrum, image)) in self.spectra.iter().zip(self.images.iter_mut()).enumerate() {
+            let slice_exp = extract_fixed(spectrum, self.camera, axes, self.workspace)?;
+            // The a-posteriori roundoff estimate: white noise of one spectrum LSB per element
+            // through the weights (their L2 gain), against the slice's rms (the energy is
+            // summed in integers).
+            let slice = &self.workspace[..crate::slice::slice_len(self.camera.lu, self.camera.lv)];
+            let energy: u128 = slice
+                .iter()
+                .map(|c| {
+                    let (r, i) = (c.re as i128, c.im as i128);
+                    (r * r + i * i) as u128
+                })
+                .sum();
+            let rms = libm::ldexp(libm::sqrt(energy as f64 / slice.len() as f64), slice_exp);
+            let noise = libm::ldexp(1.0, spectrum.exponent())
+                * axes.iter().map(|a| a.l2()).product::<f64>();
+            let roundoff = if rms > 0.0 { noise / rms } else { 0.0 };
+            self.roundoff = self.roundoff.max(roundoff);
+            // Linear, not in quadrature: an axis-aligned view's points share their offsets,
+            // so the three axes' errors are coherent over the whole slice.
+            self.weights = axes.iter().map(|a| a.quantization()).sum();
+            // The slice's own rounding to its codes (one LSB against their rms).
+            if energy > 0 {
+                let store = libm::sqrt(slice.len() as f64 / energy as f64);
+                self.store = self.store.max(store);
+            }
+            let dims = spectrum.plan().dims();
+            self.exponents[i] = synthesize_as::<S>(
+                self.camera,
+                dims,
+                spectrum.centre(),
+                self.cue,
+                slice_exp,
+                self.workspace,
+                image,
+            )?;
+            let pixels = self.camera.size.width * self.camera.size.height;
+            let energy: u128 = image[..pixels]
+                .iter()
+                .map(|p| {
+                    let c = S::code(*p) as i128;
+                    (c * c) as u128
+                })
+                .sum();
+            if energy > 0 {
+                self.pixel = self.pixel.max(libm::sqrt(pixels as f64 / energy as f64));
+            }
+        }
+        Ok(())
+    }
 }
