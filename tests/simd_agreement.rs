@@ -418,3 +418,123 @@ fn every_kernel_width_matches_core() {
         }
     }
 }
+
+/// fvr-core's image of `frame` for every spectrum of `specs` (its `render_channels`).
+fn core_frame(
+    specs: &[fvr_simd::SpectrumBuf],
+    frame: &fvr_core::Frame,
+) -> (Vec<Vec<f32>>, fvr_core::FrameReport) {
+    let spectra: Vec<Spectrum> = specs.iter().map(|s| s.spectrum().unwrap()).collect();
+    let refs: Vec<&Spectrum> = spectra.iter().collect();
+    let mem = spectra[0]
+        .plan()
+        .memory_for_view(&frame.view, frame.size)
+        .unwrap();
+    let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
+    let n = frame.size.width * frame.size.height;
+    let mut imgs = vec![vec![0.0f32; n]; specs.len()];
+    let mut views: Vec<&mut [f32]> = imgs.iter_mut().map(|i| i.as_mut_slice()).collect();
+    let rep = fvr_core::render_channels(&refs, frame, &mut views, &mut ws).unwrap();
+    (imgs, rep)
+}
+
+/// Every depth cue, with and without shading, 1 and 2 threads, against fvr-core's render of
+/// the same frame (same kernels and estimate), and the exponential cue against the closed form.
+#[test]
+fn every_cue_and_shading_matches_core() {
+    use fvr_core::{DepthCue, Frame, Light};
+    let dims = [30, 28, 32];
+    let blobs = random_blobs(dims, 6, 41);
+    let volume = sample_blobs(dims, &blobs);
+    let light = Light {
+        direction: [0.4, 0.8, -0.3],
+        ambient: 0.4,
+        diffuse: 0.9,
+    };
+    for (eps, rn) in [(1e-4, 2.0), (1e-6, 2.0), (1e-4, 8.0)] {
+        let r = rn / 32.0;
+        let req = PlanRequest {
+            max_extinction: r,
+            ..PlanRequest::tolerance(eps)
+        };
+        let plan = Plan::new(dims, &req).unwrap();
+        let spec = fvr_simd::prepare(&plan, &volume, Background::Value(0.0), 2).unwrap();
+        let cues = [
+            DepthCue::None,
+            DepthCue::Exponential { extinction: r },
+            DepthCue::ExponentialConvolved {
+                extinction: r,
+                width: 0,
+            },
+            DepthCue::ExponentialConvolved {
+                extinction: r,
+                width: 16,
+            },
+            DepthCue::Taylor {
+                extinction: r,
+                order: 3,
+            },
+            DepthCue::Linear {
+                average: 1.0,
+                slope: -r,
+            },
+        ];
+        let mut renderers: Vec<fvr_simd::Renderer> = [1, 2]
+            .iter()
+            .map(|&t| fvr_simd::Renderer::new(&spec, t).unwrap())
+            .collect();
+        let mut worst = [0.0f64; 6];
+        let mut widest = 0;
+        let cue_index = |c: &DepthCue| cues.iter().position(|x| x == c).unwrap_or(0);
+        for (vi, view) in test_views(2, 19).into_iter().enumerate() {
+            let size = covering_size(&view, dims);
+            for cue in cues {
+                for lit in [None, Some(light)] {
+                    if lit.is_some() && vi % 2 == 1 && !matches!(cue, DepthCue::Exponential { .. })
+                    {
+                        continue;
+                    }
+                    let frame = Frame {
+                        view,
+                        size,
+                        cue,
+                        light: lit,
+                    };
+                    let (want, want_rep) = core_frame(std::slice::from_ref(&spec), &frame);
+                    let mut first: Option<Vec<f32>> = None;
+                    for rd in renderers.iter_mut() {
+                        let mut img = vec![0.0f32; size.width * size.height];
+                        let rep = rd.render_frame(&frame, &mut img).unwrap();
+                        assert_eq!(rep, want_rep, "{cue:?}");
+                        let d = rel_l2(&img, &to_f64(&want[0]));
+                        let ctx = format!(
+                            "eps {eps:e} R.N {rn} {cue:?} light {} view {:?} threads {}",
+                            lit.is_some(),
+                            view.direction,
+                            rd.threads()
+                        );
+                        // Same kernels, f32 roundoff apart (FMA vs mul + add, summation order).
+                        assert!(d <= 2e-6_f64.max(0.05 * eps), "{ctx}: vs core {d:.2e}");
+                        worst[cue_index(&cue)] = worst[cue_index(&cue)].max(d);
+                        widest = widest.max(rep.kernel_width);
+                        if cue == (DepthCue::Exponential { extinction: r }) && lit.is_none() {
+                            let cam = Camera::new(&view, size, dims).unwrap();
+                            let exact = closed_form_image(&blobs, &cam, r);
+                            let e = rel_l2(&img, &exact);
+                            assert!(e <= eps, "{ctx}: vs closed form {e:.2e}");
+                        }
+                        match &first {
+                            None => first = Some(img),
+                            Some(f) => assert_eq!(f, &img, "{ctx}: 1 vs 2 threads"),
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "eps {eps:e} R.N {rn}: widest kernel {widest}, worst vs core per cue \
+             (none, exp, paper, paper16, taylor3, linear) {:?}",
+            worst.map(|x| format!("{x:.1e}"))
+        );
+    }
+}

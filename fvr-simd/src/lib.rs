@@ -28,6 +28,7 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod cued;
 pub mod prepare;
 pub mod render;
 pub mod rfft;

@@ -1,31 +1,43 @@
 //! Stages 2 and 3 per view, on the team: slice -> inverse 2D FFT -> image, with fvr-core's
-//! contract (`fvr_core::image`: half-pixel phase, Nyquist symmetrisation, crop, box term).
+//! contract (`fvr_core::render` and `fvr_core::image`: per-view kernels of the depth cue,
+//! shading multiplier, half-pixel phase, Nyquist symmetrisation, crop, cue-weighted box term).
 //!
 //! Two phases per view, in one parallel region (one scoped spawn per helper thread, a barrier
 //! between the phases):
 //!
 //! 1. Thread t owns the column block `a in c_t..c_{t+1}` of the half-plane slice (block edges on
-//!    multiples of 4 columns, so a block row is whole `f32x8` vectors). It fills the block row by
-//!    row (an ordered walk along each slice row: consecutive points share most of their taps),
-//!    with the half-pixel phase and the `1 / (Lu Lv)` normalisation folded into each value,
-//!    symmetrises the Nyquist row (and column, in the last block), and runs the column inverse
-//!    FFTs of its block with the vertical FFT: no other thread's data is touched.
-//! 2. After the barrier, thread t takes a share of the image rows: for each, it gathers the slice row from every
-//!    block, untangles it and runs one rustfft complex FFT of `Lu/2` (the complex-to-real row),
-//!    crops into the image row, and adds the box term.
+//!    multiples of 4 columns, so a block row is whole `f32x8` vectors) for every channel. It
+//!    fills the block row by row (an ordered walk along each slice row: consecutive points share
+//!    most of their taps), with the half-pixel phase, the `1 / (Lu Lv)` normalisation and the
+//!    shading multiplier folded into each value; the per-point setup is done once and serves
+//!    every channel. Then it symmetrises the Nyquist row (and column, in the last block) and
+//!    runs the column inverse FFTs of its block with the vertical FFT: no other thread's data is
+//!    touched.
+//! 2. After the barrier, thread t takes a share of the image rows of every channel: for each,
+//!    it gathers the slice row from every block, untangles it and runs one rustfft complex FFT
+//!    of `Lu/2` (the complex-to-real row), crops into the image row, and adds the box term.
+//!
+//! Per-view kernels ([`Renderer::render_frame`]): a plain view uses the plan's real tables on
+//! the width-specialised fast path ([`crate::slice`]); the exponential cue and the paper's
+//! widened filter use their complex per-axis tables on the table fast path ([`crate::cued`]);
+//! the linear and Taylor cues (jet-valued weights, baselines) take the general path: the same
+//! two threads and blocks, each point by fvr-core's scalar `Interpolator::at`.
 //!
 //! The blocks, scratch and line buffers live in the [`Renderer`] and only grow; FFT plans are
-//! cached per length. A view allocates no buffer.
+//! cached per length. A view allocates no buffer beyond its per-view kernel tables (one box).
 
+use crate::cued::{fill_block_tables, x_layout, TableSetup};
 use crate::prepare::SpectrumBuf;
 use crate::rfft::RealLine;
-use crate::slice::{fill_block, Setup};
+use crate::slice::{fill_block, BlockOut, Setup, Shading};
 use crate::team::{share, Team};
 use crate::vfft::{row_vectors, Direction, VPlan};
 use fvr_core::camera::box_chord;
 use fvr_core::error::Buffer;
-use fvr_core::slice::row_frequency;
-use fvr_core::{Camera, Error, ImageSize, Spectrum, View};
+use fvr_core::kernel::table::MAX_WIDTH;
+use fvr_core::kernel::view::ComplexTable;
+use fvr_core::slice::{row_frequency, AxisKernel, Interpolator, JetAxis, JetWeight};
+use fvr_core::{Camera, DepthCue, Error, Frame, FrameReport, ImageSize, Light, Spectrum, View};
 use num_complex::Complex32;
 use rustfft::FftPlanner;
 use std::sync::RwLock;
@@ -49,13 +61,13 @@ impl<'a> SpectrumSource<'a> for &'a SpectrumBuf {
     }
 }
 
-/// One thread's column block of the slice.
+/// One thread's column block of the slice (all channels).
 #[derive(Default)]
 struct Block {
     cols: std::ops::Range<usize>,
     /// Vectors per row.
     v: usize,
-    /// Rows `0..=Lv` of `v` vectors.
+    /// Per channel, rows `0..=Lv` of `v` vectors (channel c from `c * (Lv + 1) * v`).
     data: Vec<f32x8>,
     /// Stockham scratch, `Lv` rows.
     scratch: Vec<f32x8>,
@@ -83,10 +95,74 @@ struct GridPlans {
     row: RealLine,
 }
 
-/// Renders views of one spectrum, reusing its workspaces across views.
+/// How the jet coefficients of the linear and Taylor cues make the slice value.
+#[derive(Clone, Copy, Debug)]
+enum JetMix {
+    Linear { average: f64, slope: f64 },
+    Taylor { r: f64, order: usize },
+}
+
+impl JetMix {
+    /// (transform of q w, transform of q w'), as fvr-core combines them.
+    #[inline]
+    fn combine(&self, c: &JetWeight) -> (Complex32, Complex32) {
+        match *self {
+            JetMix::Linear { average, slope } => (
+                c.c[0] * average as f32 + c.c[1] * slope as f32,
+                c.c[0] * slope as f32,
+            ),
+            JetMix::Taylor { r, order } => {
+                let mut sum = Complex32::new(0.0, 0.0);
+                let mut lower = Complex32::new(0.0, 0.0);
+                for m in 0..=order {
+                    sum += c.c[m];
+                    if m < order {
+                        lower += c.c[m];
+                    }
+                }
+                (sum, lower * (-r) as f32)
+            }
+        }
+    }
+}
+
+/// The per-view interpolation weights of a frame.
+enum Kernels {
+    /// The plan's real tables (fast path per width, general path for w > 8).
+    Plain,
+    /// Complex per-axis tables (exponential cue, paper's route).
+    Tables(Box<[ComplexTable; 3]>),
+    /// Jet tables (linear and Taylor cues), general path.
+    Jets(Box<[JetAxis; 3]>, JetMix),
+}
+
+/// Everything one view renders with: kernels, shading, box-term weight.
+struct Job {
+    kernels: Kernels,
+    shade: Option<Shading>,
+    /// Light for the jet cues' shading (`diffuse (2 pi i k.L F - V.L F')`).
+    jet_light: Option<(Light, [f64; 3])>,
+    cue: DepthCue,
+    ambient: f64,
+}
+
+impl Job {
+    fn plain() -> Job {
+        Job {
+            kernels: Kernels::Plain,
+            shade: None,
+            jet_light: None,
+            cue: DepthCue::None,
+            ambient: 1.0,
+        }
+    }
+}
+
+/// Renders views of one spectrum, or of the channels of one plan, reusing its workspaces
+/// across views.
 pub struct Renderer<'a> {
-    spectrum: Spectrum<'a>,
-    data: &'a [f32],
+    spectra: Vec<Spectrum<'a>>,
+    datas: Vec<&'a [f32]>,
     setup: Setup,
     team: Team,
     blocks: Vec<RwLock<Block>>,
@@ -100,13 +176,39 @@ pub struct Renderer<'a> {
 impl<'a> Renderer<'a> {
     /// A renderer over `spectrum` (either backend's) on `threads` threads (0: one per core).
     pub fn new(spectrum: impl SpectrumSource<'a>, threads: usize) -> Result<Renderer<'a>, Error> {
-        let spectrum = spectrum.spectrum()?;
+        Renderer::channels([spectrum.spectrum()?], threads)
+    }
+
+    /// A renderer over the channels of a colour scene: spectra prepared with one plan (same
+    /// dims, grid and kernel), rendered together by [`Renderer::render_channels`] with one
+    /// per-view kernel build and one per-point setup for all of them.
+    pub fn channels(
+        spectra: impl IntoIterator<Item = Spectrum<'a>>,
+        threads: usize,
+    ) -> Result<Renderer<'a>, Error> {
+        let spectra: Vec<Spectrum<'a>> = spectra.into_iter().collect();
+        let Some(first) = spectra.first() else {
+            return Err(Error::SpectrumMismatch);
+        };
+        let plan = first.plan();
+        if spectra.iter().any(|s| {
+            s.plan().dims() != plan.dims()
+                || s.plan().grid() != plan.grid()
+                || s.plan().kernel() != plan.kernel()
+                || s.plan().axis_tables() != plan.axis_tables()
+                || s.data().len() != first.data().len()
+        }) {
+            return Err(Error::SpectrumMismatch);
+        }
         let team = Team::new(threads);
         let t = team.threads();
         Ok(Renderer {
-            spectrum,
-            data: bytemuck::cast_slice(spectrum.data()),
-            setup: Setup::new(&spectrum),
+            datas: spectra
+                .iter()
+                .map(|s| bytemuck::cast_slice(s.data()))
+                .collect(),
+            setup: Setup::new(first),
+            spectra,
             team,
             blocks: (0..t).map(|_| RwLock::new(Block::default())).collect(),
             rows: (0..t).map(|_| Rows::default()).collect(),
@@ -122,12 +224,17 @@ impl<'a> Renderer<'a> {
         self.team.threads()
     }
 
-    /// The spectrum rendered.
+    /// The (first) spectrum rendered.
     pub fn spectrum(&self) -> &Spectrum<'a> {
-        &self.spectrum
+        &self.spectra[0]
     }
 
-    /// Renders `view` at `size` into `image` (row-major, row 0 at the top; at least
+    /// Channels rendered per view.
+    pub fn channel_count(&self) -> usize {
+        self.spectra.len()
+    }
+
+    /// Renders the plain `view` at `size` into `image` (row-major, row 0 at the top; at least
     /// `width * height` values). Returns the camera used.
     pub fn render(
         &mut self,
@@ -135,10 +242,36 @@ impl<'a> Renderer<'a> {
         size: ImageSize,
         image: &mut [f32],
     ) -> Result<Camera, Error> {
-        let dims = self.spectrum.plan().dims();
-        let camera = Camera::new(view, size, dims)?;
-        self.run_view(&camera, Some(image), Stages::ALL)?;
-        Ok(camera)
+        self.render_frame(&Frame::plain(*view, size), image)
+            .map(|r| r.camera)
+    }
+
+    /// Renders `frame` (any depth cue, optional shading) into `image`, as fvr-core's
+    /// `render` does: same kernels, same estimate, same errors.
+    pub fn render_frame(&mut self, frame: &Frame, image: &mut [f32]) -> Result<FrameReport, Error> {
+        self.render_channels(frame, &mut [image])
+    }
+
+    /// Renders `frame` of every channel into `images` (one per channel, in order), as
+    /// fvr-core's `render_channels` does.
+    pub fn render_channels(
+        &mut self,
+        frame: &Frame,
+        images: &mut [&mut [f32]],
+    ) -> Result<FrameReport, Error> {
+        if images.len() != self.spectra.len() {
+            return Err(Error::SpectrumMismatch);
+        }
+        let plan = self.spectra[0].plan();
+        frame.cue.validate()?;
+        let light = match frame.light {
+            Some(l) => Some((l, l.unit()?)),
+            None => None,
+        };
+        let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
+        let (job, report) = build_job(plan, frame, light, camera)?;
+        self.run_view(&camera, Some(images), Stages::ALL, &job)?;
+        Ok(report)
     }
 
     /// The slice stage alone (slice with phases, symmetrisation), for benchmarks.
@@ -151,6 +284,28 @@ impl<'a> Renderer<'a> {
                 slice: true,
                 columns: false,
             },
+            &Job::plain(),
+        )
+    }
+
+    /// The slice stage alone for `frame` (its cue and light), for benchmarks.
+    #[doc(hidden)]
+    pub fn bench_slice_frame(&mut self, frame: &Frame) -> Result<(), Error> {
+        let plan = self.spectra[0].plan();
+        let light = match frame.light {
+            Some(l) => Some((l, l.unit()?)),
+            None => None,
+        };
+        let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
+        let (job, _) = build_job(plan, frame, light, camera)?;
+        self.run_view(
+            &camera,
+            None,
+            Stages {
+                slice: true,
+                columns: false,
+            },
+            &job,
         )
     }
 
@@ -191,11 +346,12 @@ impl<'a> Renderer<'a> {
     pub fn bench_image(&mut self, camera: &Camera, image: &mut [f32]) -> Result<(), Error> {
         self.run_view(
             camera,
-            Some(image),
+            Some(&mut [image]),
             Stages {
                 slice: false,
                 columns: true,
             },
+            &Job::plain(),
         )
     }
 
@@ -218,22 +374,26 @@ impl<'a> Renderer<'a> {
     }
 
     /// One view on the team: every thread runs phase 1 on its own column block, waits at the
-    /// barrier, then runs phase 2 on its share of the image rows (if `image` is given).
+    /// barrier, then runs phase 2 on its share of the image rows (if `images` are given).
     fn run_view(
         &mut self,
         camera: &Camera,
-        image: Option<&mut [f32]>,
+        images: Option<&mut [&mut [f32]]>,
         stages: Stages,
+        job: &Job,
     ) -> Result<(), Error> {
         let (lu, lv) = (camera.lu, camera.lv);
         let (w, h) = (camera.size.width, camera.size.height);
-        if let Some(img) = &image {
-            if img.len() < w * h {
-                return Err(Error::BufferSize {
-                    buffer: Buffer::Image,
-                    needed: w * h,
-                    got: img.len(),
-                });
+        let channels = self.spectra.len();
+        if let Some(imgs) = &images {
+            for img in imgs.iter() {
+                if img.len() < w * h {
+                    return Err(Error::BufferSize {
+                        buffer: Buffer::Image,
+                        needed: w * h,
+                        got: img.len(),
+                    });
+                }
             }
         }
         let pi = self.grid_plans(lu, lv)?;
@@ -267,7 +427,7 @@ impl<'a> Renderer<'a> {
             let r = share(cols.div_ceil(4), threads, t);
             b.cols = (4 * r.start).min(cols)..(4 * r.end).min(cols);
             b.v = row_vectors(b.cols.len()).max(1);
-            grow(&mut b.data, (lv + 1) * b.v);
+            grow(&mut b.data, channels * (lv + 1) * b.v);
             grow(&mut b.scratch, lv * b.v);
         }
         let line = &self.plans[pi].row;
@@ -276,32 +436,52 @@ impl<'a> Renderer<'a> {
             grow(&mut r.packed, lu / 2);
             grow(&mut r.fft, line.scratch_len());
         }
+        let backgrounds: Vec<f32> = self
+            .spectra
+            .iter()
+            .map(|s| (s.background() as f64 * job.ambient) as f32)
+            .collect();
         let ctx = ViewCtx {
             setup: &self.setup,
-            data: self.data,
+            spectra: &self.spectra,
+            datas: &self.datas,
             camera,
             column: &self.plans[pi].column,
             line,
             pu: &self.pu,
             pv: &self.pv,
             blocks: &self.blocks,
-            dims: self.spectrum.plan().dims(),
-            background: self.spectrum.background(),
+            dims: self.spectra[0].plan().dims(),
+            backgrounds: &backgrounds,
+            job,
             stages,
             per: h.div_ceil(threads).max(1),
         };
         let barrier = std::sync::Barrier::new(threads);
-        let mut chunks = image.map(|img| img[..w * h].chunks_mut(ctx.per * w));
-        let mut shares = self.rows.iter_mut().enumerate().map(|(t, r)| {
-            let out = chunks.as_mut().and_then(|c| c.next());
-            (t, r, out)
-        });
-        let work = |(t, rows, out): (usize, &mut Rows, Option<&mut [f32]>)| {
+        // Per thread, its share of the rows of every channel's image.
+        let mut outs: Vec<Vec<&mut [f32]>> = (0..threads).map(|_| Vec::new()).collect();
+        let have_images = images.is_some();
+        if let Some(imgs) = images {
+            for img in imgs.iter_mut() {
+                for (t, chunk) in img[..w * h].chunks_mut(ctx.per * w).enumerate() {
+                    if let Some(o) = outs.get_mut(t) {
+                        o.push(chunk);
+                    }
+                }
+            }
+        }
+        let mut shares = self
+            .rows
+            .iter_mut()
+            .zip(outs)
+            .enumerate()
+            .map(|(t, (r, o))| (t, r, o));
+        let work = |(t, rows, out): (usize, &mut Rows, Vec<&mut [f32]>)| {
             ctx.phase1(t);
             if threads > 1 {
                 barrier.wait();
             }
-            if let Some(out) = out {
+            if have_images && out.len() == channels {
                 ctx.phase2(t, rows, out);
             } else {
                 rows.busy = 0.0;
@@ -324,6 +504,127 @@ impl<'a> Renderer<'a> {
     }
 }
 
+/// The per-view kernels, shading and report of `frame`, exactly as fvr-core's
+/// `render_channels` decides them (estimate, checks and errors included).
+fn build_job(
+    plan: &fvr_core::Plan,
+    frame: &Frame,
+    light: Option<(Light, [f64; 3])>,
+    camera: Camera,
+) -> Result<(Job, FrameReport), Error> {
+    let dir = camera.dir;
+    let fit_target = (plan.tolerance() * 0.02).max(2e-8);
+    let mut estimate = plan.estimate().plain();
+    let mut kernel_width = plan.kernel().width;
+    let shading = |r: f64| light.map(|(l, unit)| Shading::new(&l, unit, dir, r));
+    // Without extinction the exponential and Taylor weights are 1: a plain view.
+    let cue = match frame.cue {
+        DepthCue::Exponential { extinction } | DepthCue::Taylor { extinction, .. }
+            if extinction == 0.0 =>
+        {
+            DepthCue::None
+        }
+        cue => cue,
+    };
+    let (kernels, shade, jet_light) = match cue {
+        DepthCue::None => (Kernels::Plain, shading(0.0), None),
+        DepthCue::Exponential { extinction: r } => {
+            if r > plan.max_extinction() {
+                estimate = plan.exponential_estimate(r, dir)?;
+                check(plan, estimate)?;
+            } else if r > 0.0 {
+                estimate = plan.estimate().cued();
+            }
+            let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+            let axes = [axes[0]?, axes[1]?, axes[2]?];
+            kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
+            (Kernels::Tables(Box::new(axes)), shading(r), None)
+        }
+        DepthCue::ExponentialConvolved {
+            extinction: r,
+            width,
+        } => {
+            let w = if width == 0 {
+                (plan.kernel().width + 4).min(MAX_WIDTH)
+            } else {
+                width
+            };
+            kernel_width = w;
+            let axes = [0, 1, 2].map(|d| {
+                ComplexTable::convolved(
+                    plan.table(),
+                    r * dir[d],
+                    plan.dims()[d],
+                    plan.grid()[d],
+                    w,
+                    plan.table().degree(),
+                    fit_target,
+                )
+            });
+            let axes = [axes[0]?.0, axes[1]?.0, axes[2]?.0];
+            (Kernels::Tables(Box::new(axes)), shading(r), None)
+        }
+        DepthCue::Linear { average, slope } => (
+            Kernels::Jets(
+                Box::new(jet_axes(plan, dir, 1.0, 2)?),
+                JetMix::Linear { average, slope },
+            ),
+            None,
+            light,
+        ),
+        DepthCue::Taylor {
+            extinction: r,
+            order,
+        } => (
+            Kernels::Jets(
+                Box::new(jet_axes(plan, dir, -r, order + 1)?),
+                JetMix::Taylor { r, order },
+            ),
+            None,
+            light,
+        ),
+    };
+    Ok((
+        Job {
+            kernels,
+            shade,
+            jet_light,
+            cue: frame.cue,
+            ambient: light.map_or(1.0, |(l, _)| l.ambient),
+        },
+        FrameReport {
+            camera,
+            kernel_width,
+            estimate,
+        },
+    ))
+}
+
+fn check(plan: &fvr_core::Plan, estimate: f64) -> Result<(), Error> {
+    if estimate > plan.tolerance() && !plan.best_effort() {
+        return Err(Error::ToleranceUnreachable {
+            requested: plan.tolerance(),
+            best: estimate,
+        });
+    }
+    Ok(())
+}
+
+/// The jet axes of a view, as fvr-core builds them: axis d carries `exp(e scale V_d x_d)`.
+fn jet_axes(
+    plan: &fvr_core::Plan,
+    dir: [f64; 3],
+    scale: f64,
+    len: usize,
+) -> Result<[JetAxis; 3], Error> {
+    let t = [0, 1, 2].map(|d| plan.jet_tables(d, scale * dir[d], len));
+    Ok([
+        JetAxis::new(t[0]?, len),
+        JetAxis::new(t[1]?, len),
+        JetAxis::new(t[2]?, len),
+    ])
+}
+
 /// Which stages a view runs (all, or one alone for the benchmarks).
 #[derive(Clone, Copy)]
 struct Stages {
@@ -339,9 +640,10 @@ impl Stages {
 }
 
 /// Everything the threads of one view share (read-only, except each block under its lock).
-struct ViewCtx<'v> {
+struct ViewCtx<'v, 'a> {
     setup: &'v Setup,
-    data: &'v [f32],
+    spectra: &'v [Spectrum<'a>],
+    datas: &'v [&'a [f32]],
     camera: &'v Camera,
     column: &'v VPlan,
     line: &'v RealLine,
@@ -349,7 +651,9 @@ struct ViewCtx<'v> {
     pv: &'v [Complex32],
     blocks: &'v [RwLock<Block>],
     dims: [usize; 3],
-    background: f32,
+    /// Per channel, the background times the ambient weight (the box term's constant).
+    backgrounds: &'v [f32],
+    job: &'v Job,
     stages: Stages,
     /// Image rows per thread.
     per: usize,
@@ -359,8 +663,8 @@ fn read(b: &RwLock<Block>) -> std::sync::RwLockReadGuard<'_, Block> {
     b.read().unwrap_or_else(|e| e.into_inner())
 }
 
-impl ViewCtx<'_> {
-    /// Phase 1 for block `t`: slice, symmetrise, column FFTs.
+impl ViewCtx<'_, '_> {
+    /// Phase 1 for block `t`: slice, symmetrise, column FFTs (every channel).
     fn phase1(&self, t: usize) {
         let Some(lock) = self.blocks.get(t) else {
             return;
@@ -374,43 +678,105 @@ impl ViewCtx<'_> {
         }
         let (lu, lv) = (self.camera.lu, self.camera.lv);
         let stride = 4 * b.v;
+        let per_channel = (lv + 1) * b.v;
+        let channels = self.datas.len();
         if self.stages.slice {
-            let out: &mut [Complex32] = bytemuck::cast_slice_mut(&mut b.data[..(lv + 1) * b.v]);
-            let c = b.cols.clone();
-            // Widths up to 8 get a fast path compiled for their width; wider kernels (and every
-            // point the fast path declines) take the general one.
-            let f = match (self.setup.width(), self.setup.vectors()) {
-                (1, _) => fill_block::<f32x8, 1, 1>,
-                (2, _) => fill_block::<f32x8, 2, 1>,
-                (3, _) => fill_block::<f32x8, 3, 1>,
-                (4, _) => fill_block::<f32x8, 4, 1>,
-                (5, _) => fill_block::<f32x16, 5, 2>,
-                (6, _) => fill_block::<f32x16, 6, 2>,
-                (7, _) => fill_block::<f32x16, 7, 2>,
-                (8, _) => fill_block::<f32x16, 8, 2>,
-                (_, 3) => fill_block::<f32x16, 0, 3>,
-                _ => fill_block::<f32x16, 0, 4>,
-            };
-            f(
-                self.setup,
-                self.data,
-                self.camera,
-                c,
+            let out: &mut [num_complex::Complex32] =
+                bytemuck::cast_slice_mut(&mut b.data[..channels * per_channel]);
+            let o = BlockOut {
+                cols: b.cols.clone(),
                 out,
                 stride,
-                self.pu,
-                self.pv,
-            );
-            symmetrise(out, stride, b.cols.clone(), lu, lv);
+                chan: (lv + 1) * stride,
+                pu: self.pu,
+                pv: self.pv,
+                shade: self.job.shade,
+            };
+            self.fill(o);
+            for c in 0..channels {
+                let out: &mut [Complex32] =
+                    bytemuck::cast_slice_mut(&mut b.data[c * per_channel..][..per_channel]);
+                symmetrise(out, stride, b.cols.clone(), lu, lv);
+            }
         }
         if self.stages.columns {
-            self.column.run(&mut b.data, &mut b.scratch, b.v, lv);
+            for c in 0..channels {
+                let d = &mut b.data[c * per_channel..][..per_channel];
+                self.column.run(d, &mut b.scratch, b.v, lv);
+            }
         }
         b.busy = start.elapsed().as_secs_f64();
     }
 
-    /// Phase 2 for image rows `t * per ..`: gather, complex-to-real row, crop, box term.
-    fn phase2(&self, t: usize, bufs: &mut Rows, out: &mut [f32]) {
+    /// The slice values of block `o` by the job's kernels.
+    fn fill(&self, o: BlockOut) {
+        match &self.job.kernels {
+            Kernels::Plain => {
+                // Widths up to 8 get a fast path compiled for their width; wider kernels (and
+                // every point the fast path declines) take the general one.
+                let f = match (self.setup.width(), self.setup.vectors()) {
+                    (1, _) => fill_block::<f32x8, 1, 1>,
+                    (2, _) => fill_block::<f32x8, 2, 1>,
+                    (3, _) => fill_block::<f32x8, 3, 1>,
+                    (4, _) => fill_block::<f32x8, 4, 1>,
+                    (5, _) => fill_block::<f32x16, 5, 2>,
+                    (6, _) => fill_block::<f32x16, 6, 2>,
+                    (7, _) => fill_block::<f32x16, 7, 2>,
+                    (8, _) => fill_block::<f32x16, 8, 2>,
+                    _ => {
+                        // Real kernels of 9..16 taps: the table fast path with the plan's
+                        // real per-axis tables.
+                        let tables = self.spectra[0].plan().axis_tables();
+                        let setup = TableSetup::new(&self.spectra[0], tables);
+                        return tables_dispatch(&setup, self.datas, self.camera, o);
+                    }
+                };
+                f(self.setup, self.datas, self.camera, o)
+            }
+            Kernels::Tables(axes) => {
+                let setup = TableSetup::new(&self.spectra[0], [&axes[0], &axes[1], &axes[2]]);
+                tables_dispatch(&setup, self.datas, self.camera, o)
+            }
+            Kernels::Jets(axes, mix) => self.fill_jets(axes, *mix, o),
+        }
+    }
+
+    /// The general path: every point by fvr-core's scalar interpolation with jet weights.
+    fn fill_jets(&self, axes: &[JetAxis; 3], mix: JetMix, o: BlockOut) {
+        let lv = self.camera.lv;
+        let interps: Vec<Interpolator<JetAxis>> = self
+            .spectra
+            .iter()
+            .map(|s| Interpolator::new(s, [&axes[0], &axes[1], &axes[2]]))
+            .collect();
+        let light = self.job.jet_light;
+        let dir = self.camera.dir;
+        for ib in 0..=lv {
+            let fb = row_frequency(ib, lv);
+            for a in o.cols.clone() {
+                let k = self.camera.frequency(a as i64, fb);
+                let p = o.pu[a] * o.pv[ib];
+                for (c, interp) in interps.iter().enumerate() {
+                    let (f, fd) = mix.combine(&interp.at(k));
+                    let v = match light {
+                        None => f,
+                        Some((l, unit)) => {
+                            let kl = k[0] * unit[0] + k[1] * unit[1] + k[2] * unit[2];
+                            let vl = dir[0] * unit[0] + dir[1] * unit[1] + dir[2] * unit[2];
+                            let grad =
+                                Complex32::new(0.0, (2.0 * core::f64::consts::PI * kl) as f32);
+                            f * l.ambient as f32 + (f * grad - fd * vl as f32) * l.diffuse as f32
+                        }
+                    };
+                    o.out[c * o.chan + ib * o.stride + (a - o.cols.start)] = v * p;
+                }
+            }
+        }
+    }
+
+    /// Phase 2 for image rows `t * per ..` of every channel: gather, complex-to-real row,
+    /// crop, box term.
+    fn phase2(&self, t: usize, bufs: &mut Rows, outs: Vec<&mut [f32]>) {
         let start = std::time::Instant::now();
         let camera = self.camera;
         let (lu, lv) = (camera.lu, camera.lv);
@@ -421,35 +787,53 @@ impl ViewCtx<'_> {
         let r0 = t * self.per;
         let spec = &mut bufs.spec[..cols];
         let packed = &mut bufs.packed[..lu / 2];
-        for (i, px) in out.chunks_mut(w).enumerate() {
-            let r = r0 + i;
-            let iv = (top - r as i64).rem_euclid(lv as i64) as usize;
-            for lock in self.blocks {
-                let b = read(lock);
-                if b.cols.is_empty() {
-                    continue;
+        for (c, out) in outs.into_iter().enumerate() {
+            for (i, px) in out.chunks_mut(w).enumerate() {
+                let r = r0 + i;
+                let iv = (top - r as i64).rem_euclid(lv as i64) as usize;
+                for lock in self.blocks {
+                    let b = read(lock);
+                    if b.cols.is_empty() {
+                        continue;
+                    }
+                    let at = (c * (lv + 1) + iv) * b.v;
+                    let src: &[Complex32] = bytemuck::cast_slice(&b.data[at..][..b.v]);
+                    spec[b.cols.clone()].copy_from_slice(&src[..b.cols.len()]);
                 }
-                let src: &[Complex32] = bytemuck::cast_slice(&b.data[iv * b.v..][..b.v]);
-                spec[b.cols.clone()].copy_from_slice(&src[..b.cols.len()]);
-            }
-            self.line.tangle_inverse(spec, packed);
-            self.line.transform(packed, &mut bufs.fft);
-            for (col, o) in px.iter_mut().enumerate() {
-                let iu = (col as i64 - left).rem_euclid(lu as i64) as usize;
-                let z = packed[iu / 2];
-                *o = if iu.is_multiple_of(2) { z.re } else { z.im };
-            }
-            let c = self.background;
-            if c != 0.0 {
+                self.line.tangle_inverse(spec, packed);
+                self.line.transform(packed, &mut bufs.fft);
                 for (col, o) in px.iter_mut().enumerate() {
-                    let b = camera.pixel(r, col);
-                    if let Some((t0, t1)) = box_chord(b, camera.dir, self.dims) {
-                        *o += c * (t1 - t0) as f32;
+                    let iu = (col as i64 - left).rem_euclid(lu as i64) as usize;
+                    let z = packed[iu / 2];
+                    *o = if iu.is_multiple_of(2) { z.re } else { z.im };
+                }
+                let bg = self.backgrounds[c];
+                if bg != 0.0 {
+                    let cue = &self.job.cue;
+                    for (col, o) in px.iter_mut().enumerate() {
+                        let b = camera.pixel(r, col);
+                        if let Some((t0, t1)) = box_chord(b, camera.dir, self.dims) {
+                            *o += (bg as f64 * cue.integral(t0, t1)) as f32;
+                        }
                     }
                 }
             }
         }
         bufs.busy = start.elapsed().as_secs_f64();
+    }
+}
+
+/// The table fast path for the x width of `setup`.
+fn tables_dispatch<A>(setup: &TableSetup<A>, datas: &[&[f32]], camera: &Camera, o: BlockOut)
+where
+    A: AxisKernel,
+    A::W: crate::slice::Weight,
+{
+    match x_layout(setup.widths()[0]) {
+        (8, 1) => fill_block_tables::<A, f32x8, 1>(setup, datas, camera, o),
+        (16, 1) => fill_block_tables::<A, f32x16, 1>(setup, datas, camera, o),
+        (8, _) => fill_block_tables::<A, f32x8, 3>(setup, datas, camera, o),
+        _ => fill_block_tables::<A, f32x16, 2>(setup, datas, camera, o),
     }
 }
 

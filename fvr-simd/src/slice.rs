@@ -47,6 +47,14 @@ pub trait Weight: Copy + Default + Send + Sync + 'static {
     /// `sum_t line[t] * w[t]` over the complex lanes `t` of the vectors of `line`, where
     /// `w[t]` is the weight of lane t.
     fn dot<V: Vector>(line: &[V], w: &[Self; MAX_WIDTH]) -> Complex32;
+    /// Accumulates `row * w` into the pair `(a, b)` with real FMAs only: `a += row w` for
+    /// real weights; `a += row re(w)`, `b += row im(w)` for complex ones.
+    fn fma_pair<V: Vector>(a: &mut V, b: &mut V, row: V, w: Self);
+    /// The sum a pair stands for: `a` (real weights) or `a + i b` (complex).
+    fn join<V: Vector>(a: V, b: V) -> V;
+    /// `sum_t acc[t] w[t]` over the complex lanes of the `NV` vectors of `acc`, lane `t`
+    /// weighted by `w[t]` (taps past the window are zero weights).
+    fn dot_lanes<V: Vector, const NV: usize>(acc: &[V; NV], w: &[Self; MAX_WIDTH]) -> Complex32;
 }
 
 impl Weight for f32 {
@@ -79,6 +87,30 @@ impl Weight for f32 {
             let lo = dup_real(w, b);
             let hi = if per > 4 { dup_real(w, b + 4) } else { ZERO };
             s = l.mul_add(V::from_halves(lo, hi), s);
+        }
+        s.reduce_complex()
+    }
+    #[inline(always)]
+    fn fma_pair<V: Vector>(a: &mut V, _b: &mut V, row: V, w: f32) {
+        *a = row.mul_add(V::splat(w), *a);
+    }
+    #[inline(always)]
+    fn join<V: Vector>(a: V, _b: V) -> V {
+        a
+    }
+    #[inline(always)]
+    fn dot_lanes<V: Vector, const NV: usize>(acc: &[V; NV], w: &[f32; MAX_WIDTH]) -> Complex32 {
+        let lo = f32x8::new([w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]]);
+        let hi = f32x8::new([w[8], w[9], w[10], w[11], w[12], w[13], w[14], w[15]]);
+        let (h0, h1) = crate::simd::duplicate_lanes(lo);
+        let (h2, h3) = crate::simd::duplicate_lanes(hi);
+        let halves = [h0, h1, h2, h3, ZERO];
+        let per = V::FLOATS / 8;
+        let mut s = V::zero();
+        for (k, a) in acc.iter().enumerate() {
+            let i = (k * per).min(3);
+            let wv = V::from_halves(halves[i], if per > 1 { halves[i + 1] } else { ZERO });
+            s = a.mul_add(wv, s);
         }
         s.reduce_complex()
     }
@@ -127,6 +159,33 @@ impl Weight for Complex32 {
         }
         s
     }
+    #[inline(always)]
+    fn fma_pair<V: Vector>(a: &mut V, b: &mut V, row: V, w: Complex32) {
+        *a = row.mul_add(V::splat(w.re), *a);
+        *b = row.mul_add(V::splat(w.im), *b);
+    }
+    #[inline(always)]
+    fn join<V: Vector>(a: V, b: V) -> V {
+        // i b = swap(b) * [-1, 1, ...]
+        b.swap_pairs().mul_add(V::alternate(1.0), a)
+    }
+    #[inline(always)]
+    fn dot_lanes<V: Vector, const NV: usize>(
+        acc: &[V; NV],
+        w: &[Complex32; MAX_WIDTH],
+    ) -> Complex32 {
+        // acc * w lane-wise: (ar wr - ai wi) + i (ar wi + ai wr). With W the interleaved
+        // weights, P = acc W holds (ar wr, ai wi) and Q = acc swap(W) holds (ar wi, ai wr).
+        let f: &[f32; 2 * MAX_WIDTH] = bytemuck::cast_ref(w);
+        let (mut p, mut q) = (V::zero(), V::zero());
+        for (k, a) in acc.iter().enumerate() {
+            let wv = V::load(f.get(k * V::FLOATS..).unwrap_or(&[]));
+            p = a.mul_add(wv, p);
+            q = a.mul_add(wv.swap_pairs(), q);
+        }
+        let (rp, rq) = (p.reduce_complex(), q.reduce_complex());
+        Complex32::new(rp.re - rp.im, rq.re + rq.im)
+    }
 }
 
 /// The taps of one part of a point's sum (direct, or mirrored through the origin).
@@ -146,8 +205,10 @@ pub struct Part<W> {
     pub z_offset: [usize; MAX_WIDTH],
     /// z weights.
     pub z_weight: [W; MAX_WIDTH],
-    /// Number of y and z taps (the kernel width).
-    pub yz_len: usize,
+    /// Number of y taps.
+    pub y_len: usize,
+    /// Number of z taps.
+    pub z_len: usize,
 }
 
 impl<W: Weight> Part<W> {
@@ -161,7 +222,8 @@ impl<W: Weight> Part<W> {
             y_weight: [W::default(); MAX_WIDTH],
             z_offset: [0; MAX_WIDTH],
             z_weight: [W::default(); MAX_WIDTH],
-            yz_len: 0,
+            y_len: 0,
+            z_len: 0,
         }
     }
 }
@@ -186,9 +248,9 @@ pub fn accumulate<W: Weight, const NV: usize>(data: &[f32], part: &Part<W>) -> C
     let xs = &part.x_index[..part.x_len];
     let lo = xs.iter().copied().min().unwrap_or(0);
     let hi = xs.iter().copied().max().unwrap_or(0);
-    let n = part.yz_len;
-    let zmax = part.z_offset[..n].iter().copied().max().unwrap_or(0);
-    let ymax = part.y_offset[..n].iter().copied().max().unwrap_or(0);
+    let (ny, nz) = (part.y_len, part.z_len);
+    let zmax = part.z_offset[..nz].iter().copied().max().unwrap_or(0);
+    let ymax = part.y_offset[..ny].iter().copied().max().unwrap_or(0);
     if hi - lo >= 4 * NV || zmax + ymax + 2 * lo + 8 * NV > data.len() {
         return accumulate_scalar(data, part);
     }
@@ -199,10 +261,10 @@ pub fn accumulate<W: Weight, const NV: usize>(data: &[f32], part: &Part<W>) -> C
     let acc = window::<W, NV>(
         data,
         2 * lo,
-        &part.z_offset[..n],
-        &part.z_weight[..n],
-        &part.y_offset[..n],
-        &part.y_weight[..n],
+        &part.z_offset[..nz],
+        &part.z_weight[..nz],
+        &part.y_offset[..ny],
+        &part.y_weight[..ny],
     );
     W::dot(&acc, &xw)
 }
@@ -274,6 +336,47 @@ pub unsafe fn window_n<W: Weight, V: Vector, const N: usize, const NV: usize>(
     acc
 }
 
+/// The `(z, y)` part of the gridding sum with per-axis tap counts `nz`, `ny` (up to 16) and
+/// rows of `NV` vectors of type `V`, without bounds checks: per y tap one real FMA per vector
+/// and weight component into the pair of [`Weight::fma_pair`], joined per z plane.
+///
+/// # Safety
+///
+/// `base + max(z_offset[..nz]) + max(y_offset[..ny]) + V::FLOATS * NV <= data.len()`, and
+/// every offset is non-negative.
+#[inline(always)]
+#[allow(unsafe_code, clippy::too_many_arguments)]
+pub unsafe fn window_taps<W: Weight, V: Vector, const NV: usize>(
+    data: &[f32],
+    base: usize,
+    z_offset: &[i32; MAX_WIDTH],
+    z_weight: &[W; MAX_WIDTH],
+    nz: usize,
+    y_offset: &[i32; MAX_WIDTH],
+    y_weight: &[W; MAX_WIDTH],
+    ny: usize,
+) -> [V; NV] {
+    let mut acc = [V::zero(); NV];
+    for iz in 0..nz.min(MAX_WIDTH) {
+        let zb = base + z_offset[iz] as usize;
+        let mut a = [V::zero(); NV];
+        let mut b = [V::zero(); NV];
+        for iy in 0..ny.min(MAX_WIDTH) {
+            let at = zb + y_offset[iy] as usize;
+            for k in 0..NV {
+                // SAFETY: `at + V::FLOATS * (k + 1) <= base + max z offset + max y offset +
+                // V::FLOATS * NV <= data.len()` (this function's contract).
+                let row = unsafe { load_unchecked::<V>(data, at + V::FLOATS * k) };
+                W::fma_pair(&mut a[k], &mut b[k], row, y_weight[iy]);
+            }
+        }
+        for k in 0..NV {
+            acc[k] = W::fma(acc[k], W::join(a[k], b[k]), z_weight[iz]);
+        }
+    }
+    acc
+}
+
 /// `V::FLOATS` floats of `data` from `at`, without a bounds check.
 ///
 /// # Safety
@@ -281,7 +384,7 @@ pub unsafe fn window_n<W: Weight, V: Vector, const N: usize, const NV: usize>(
 /// `at + V::FLOATS <= data.len()`.
 #[inline(always)]
 #[allow(unsafe_code)]
-unsafe fn load_unchecked<V: Vector>(data: &[f32], at: usize) -> V {
+pub(crate) unsafe fn load_unchecked<V: Vector>(data: &[f32], at: usize) -> V {
     debug_assert!(at + V::FLOATS <= data.len());
     // SAFETY: the caller guarantees that the V::FLOATS floats from `at` are inside `data`;
     // V (f32x8 or f32x16) is plain old data of exactly that many f32 lanes, and the read is
@@ -298,9 +401,9 @@ pub fn accumulate_scalar<W: Weight>(data: &[f32], part: &Part<W>) -> Complex32 {
         )
     };
     let mut acc = Complex32::new(0.0, 0.0);
-    for iz in 0..part.yz_len {
+    for iz in 0..part.z_len {
         let mut plane = Complex32::new(0.0, 0.0);
-        for iy in 0..part.yz_len {
+        for iy in 0..part.y_len {
             let base = part.z_offset[iz] + part.y_offset[iy];
             let mut line = Complex32::new(0.0, 0.0);
             for ix in 0..part.x_len {
@@ -352,6 +455,8 @@ pub struct Setup {
 #[derive(Clone, Copy, Debug)]
 pub struct FastTaps {
     base: usize,
+    /// The data length the loads were checked against (channels of one plan share it).
+    len: usize,
     yo: [i32; 8],
     zo: [i32; 8],
     yw: [f32; 8],
@@ -365,6 +470,7 @@ impl Default for FastTaps {
     fn default() -> FastTaps {
         FastTaps {
             base: 0,
+            len: 0,
             yo: [0; 8],
             zo: [0; 8],
             yw: [0.0; 8],
@@ -379,9 +485,15 @@ impl Default for FastTaps {
 /// The load half of [`Setup::fast_point`].
 #[inline(always)]
 pub fn fast_finish<V: Vector, const N: usize>(data: &[f32], p: &FastTaps) -> Complex32 {
-    // SAFETY: `p` came from `Setup::fast_setup::<V, N>` on this `data`, which checked
-    // `base + max y + max z + V::FLOATS <= data.len()`: window_n's contract (offsets are
-    // non-negative, masked row indices times positive strides, and fit i32).
+    // Another channel of the same plan has the same length; anything shorter is a bug.
+    assert!(
+        data.len() >= p.len,
+        "fast taps checked for a longer spectrum"
+    );
+    // SAFETY: `p` came from `Setup::fast_setup::<V, N>` on a spectrum of `p.len <=
+    // data.len()` floats, which checked `base + max y + max z + V::FLOATS <= p.len`:
+    // window_n's contract (offsets are non-negative, masked row indices times positive
+    // strides, and fit i32).
     #[allow(unsafe_code)]
     let [acc] = unsafe { window_n::<f32, V, N, 1>(data, p.base, &p.zo, &p.zw, &p.yo, &p.yw) };
     let (l0, l1) = crate::simd::duplicate_lanes(p.wx);
@@ -589,6 +701,7 @@ impl Setup {
         }
         *out = FastTaps {
             base,
+            len: data.len(),
             yo,
             zo,
             yw,
@@ -670,12 +783,14 @@ impl Setup {
             }
         }
         if d.x_len > 0 {
-            d.yz_len = w;
+            d.y_len = w;
+            d.z_len = w;
             self.axis(1, start[1], &weights[1], 1, d);
             self.axis(2, start[2], &weights[2], 1, d);
         }
         if m.x_len > 0 {
-            m.yz_len = w;
+            m.y_len = w;
+            m.z_len = w;
             self.axis(1, start[1], &weights[1], -1, m);
             self.axis(2, start[2], &weights[2], -1, m);
         }
@@ -683,67 +798,128 @@ impl Setup {
     }
 }
 
-/// Fills columns `c0..c1` of the slice's rows `0..=Lv` into `out` (row `ib` at
-/// `out[ib * stride + (a - c0)]`), each value times `pu[a] * pv[ib]`.
-#[allow(clippy::too_many_arguments)]
+/// The per-point multiplier of Totsuka-Levoy shading, as fvr-core forms it:
+/// `(ambient + diffuse R V.L) + i diffuse 2 pi k.L` in f64, rounded to f32 per part.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shading {
+    /// Unit light direction L.
+    pub unit: [f64; 3],
+    /// The real part, `ambient + diffuse R V.L`.
+    pub re: f32,
+    /// `diffuse 2 pi`: the imaginary part is this times `k.L`.
+    pub scale: f64,
+}
+
+impl Shading {
+    /// The multiplier for `light` on a view along `dir` with extinction `r` (0: plain).
+    pub fn new(light: &fvr_core::Light, unit: [f64; 3], dir: [f64; 3], r: f64) -> Shading {
+        let vl = dir[0] * unit[0] + dir[1] * unit[1] + dir[2] * unit[2];
+        Shading {
+            unit,
+            re: (light.ambient + light.diffuse * r * vl) as f32,
+            scale: light.diffuse * 2.0 * core::f64::consts::PI,
+        }
+    }
+
+    /// The multiplier at frequency `k` (the view's own, before any wrap or flip).
+    #[inline(always)]
+    pub fn at(&self, k: [f64; 3]) -> Complex32 {
+        let kl = k[0] * self.unit[0] + k[1] * self.unit[1] + k[2] * self.unit[2];
+        Complex32::new(self.re, (self.scale * kl) as f32)
+    }
+}
+
+/// Where one thread writes its column block: channel `c`'s row `ib` at
+/// `out[c * chan + ib * stride + (a - cols.start)]`, each value times `pu[a] * pv[ib]` (and the
+/// shading multiplier, if any).
+pub(crate) struct BlockOut<'o> {
+    pub cols: std::ops::Range<usize>,
+    pub out: &'o mut [Complex32],
+    pub stride: usize,
+    pub chan: usize,
+    pub pu: &'o [Complex32],
+    pub pv: &'o [Complex32],
+    pub shade: Option<Shading>,
+}
+
+/// The frequency of slice point `(a, ib)` as fvr-core's `Camera::frequency` forms it (`1/L` is
+/// a power of two, so the products are the quotients).
+#[inline(always)]
+pub(crate) fn point_frequency(camera: &fvr_core::Camera, su: f64, sv: f64) -> [f64; 3] {
+    let (right, up) = (camera.right, camera.up);
+    [
+        su * right[0] + sv * up[0],
+        su * right[1] + sv * up[1],
+        su * right[2] + sv * up[2],
+    ]
+}
+
+/// Points per chunk of a row: all setups of a chunk first, then all its loads.
+pub(crate) const CHUNK: usize = 32;
+
+/// Fills the block `o` with the plain (real-weight) slice of every spectrum of `datas` (the
+/// channels of one plan: the per-point setup is shared, the loads run once per channel).
 pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
     setup: &Setup,
-    data: &[f32],
+    datas: &[&[f32]],
     camera: &fvr_core::Camera,
-    cols: std::ops::Range<usize>,
-    out: &mut [Complex32],
-    stride: usize,
-    pu: &[Complex32],
-    pv: &[Complex32],
+    o: BlockOut,
 ) {
     let (lu, lv) = (camera.lu, camera.lv);
     let inv_lu = 1.0 / lu as f64;
     let inv_lv = 1.0 / lv as f64;
-    let (right, up) = (camera.right, camera.up);
     let mut taps = PointTaps {
         direct: Part::empty(),
         mirrored: Part::empty(),
     };
+    let Some(&first) = datas.first() else {
+        return;
+    };
     // Per chunk of a row: first every point's setup (independent iterations, no loads of the
     // spectrum), then every fast point's w^2 loads and FMAs (addresses already in L1), so the
     // out-of-order core overlaps points instead of waiting on one point's chain.
-    const CHUNK: usize = 32;
     let mut fast = [FastTaps::default(); CHUNK];
     let mut slot = [0usize; CHUNK];
+    let mut mul = [Complex32::new(1.0, 0.0); CHUNK];
+    let width = o.cols.len();
     for ib in 0..=lv {
         let fb = fvr_core::slice::row_frequency(ib, lv);
         let sv = fb as f64 * inv_lv;
-        let row = &mut out[ib * stride..][..cols.len()];
-        let pb = pv[ib];
-        let mut a0 = cols.start;
-        for chunk in row.chunks_mut(CHUNK) {
+        let pb = o.pv[ib];
+        let row0 = ib * o.stride;
+        let mut a0 = o.cols.start;
+        let mut done = 0;
+        while done < width {
+            let len = CHUNK.min(width - done);
             let mut n = 0;
-            for (i, o) in chunk.iter_mut().enumerate() {
+            for i in 0..len {
                 let a = a0 + i;
-                let su = a as f64 * inv_lu;
-                let k = [
-                    su * right[0] + sv * up[0],
-                    su * right[1] + sv * up[1],
-                    su * right[2] + sv * up[2],
-                ];
-                match setup.fast_setup::<V, N>(data, k, &mut fast[n]) {
-                    true => {
-                        slot[n] = i;
-                        n += 1;
-                    }
-                    false => {
-                        let fix = setup.point(k, &mut taps);
+                let k = point_frequency(camera, a as f64 * inv_lu, sv);
+                let m = match &o.shade {
+                    Some(s) => s.at(k) * (o.pu[a] * pb),
+                    None => o.pu[a] * pb,
+                };
+                if setup.fast_setup::<V, N>(first, k, &mut fast[n]) {
+                    slot[n] = i;
+                    mul[n] = m;
+                    n += 1;
+                } else {
+                    let fix = setup.point(k, &mut taps);
+                    for (c, data) in datas.iter().enumerate() {
                         let v = evaluate::<f32, NV>(data, &taps);
                         let v = (if fix.flip { v.conj() } else { v }) * fix.sign;
-                        *o = v * (pu[a] * pb);
+                        o.out[c * o.chan + row0 + done + i] = v * m;
                     }
                 }
             }
-            for (t, &i) in fast[..n].iter().zip(&slot[..n]) {
-                let v = fast_finish::<V, N>(data, t);
-                chunk[i] = v * (pu[a0 + i] * pb);
+            for (c, data) in datas.iter().enumerate() {
+                let row = &mut o.out[c * o.chan + row0 + done..][..len];
+                for ((t, &i), m) in fast[..n].iter().zip(&slot[..n]).zip(&mul[..n]) {
+                    row[i] = fast_finish::<V, N>(data, t) * m;
+                }
             }
-            a0 += chunk.len();
+            a0 += len;
+            done += len;
         }
     }
 }
@@ -768,7 +944,8 @@ mod tests {
             p.z_weight[t] = mk(t + 9);
         }
         p.x_len = w;
-        p.yz_len = w;
+        p.y_len = w;
+        p.z_len = w;
         p
     }
 
@@ -806,8 +983,10 @@ mod tests {
             partc.y_weight[t] = wc[t];
             partc.z_weight[t] = wc[t];
         }
-        part.yz_len = 5;
-        partc.yz_len = 5;
+        part.y_len = 5;
+        part.z_len = 5;
+        partc.y_len = 5;
+        partc.z_len = 5;
         let (r, c) = (real.to_complex(), cplx.to_complex());
         for lane in 0..8 {
             // One x tap of weight 1 at column base/2 + lane picks out that lane.
