@@ -29,6 +29,7 @@
 #![warn(missing_docs)]
 
 pub mod cued;
+pub mod lsq;
 pub mod prepare;
 pub mod render;
 pub mod rfft;

@@ -27,6 +27,7 @@
 //! cached per length. A view allocates no buffer beyond its per-view kernel tables (one box).
 
 use crate::cued::{fill_block_tables, x_layout, TableSetup};
+use crate::lsq::{CueTable, LsAxis};
 use crate::prepare::SpectrumBuf;
 use crate::rfft::RealLine;
 use crate::slice::{fill_block, BlockOut, Setup, Shading};
@@ -36,6 +37,7 @@ use fvr_core::camera::box_chord;
 use fvr_core::error::Buffer;
 use fvr_core::kernel::table::MAX_WIDTH;
 use fvr_core::kernel::view::ComplexTable;
+use fvr_core::plan::Weights;
 use fvr_core::slice::{row_frequency, AxisKernel, Interpolator, JetAxis, JetWeight};
 use fvr_core::{Camera, DepthCue, Error, Frame, FrameReport, ImageSize, Light, Spectrum, View};
 use num_complex::Complex32;
@@ -130,8 +132,10 @@ impl JetMix {
 enum Kernels {
     /// The plan's real tables (fast path per width, general path for w > 8).
     Plain,
-    /// Complex per-axis tables (exponential cue, paper's route).
+    /// Complex per-axis tables (exponential cue with kernel weights, paper's route).
     Tables(Box<[ComplexTable; 3]>),
+    /// The exponential cue's least-squares tables, built by [`crate::lsq`].
+    Cue(Box<[CueTable; 3]>),
     /// Jet tables (linear and Taylor cues), general path.
     Jets(Box<[JetAxis; 3]>, JetMix),
 }
@@ -171,6 +175,8 @@ pub struct Renderer<'a> {
     plans: Vec<GridPlans>,
     pu: Vec<Complex32>,
     pv: Vec<Complex32>,
+    /// View-independent least-squares systems per (samples, grid, width).
+    lsq: Vec<LsAxis>,
 }
 
 impl<'a> Renderer<'a> {
@@ -216,6 +222,7 @@ impl<'a> Renderer<'a> {
             plans: Vec::new(),
             pu: Vec::new(),
             pv: Vec::new(),
+            lsq: Vec::new(),
         })
     }
 
@@ -269,7 +276,7 @@ impl<'a> Renderer<'a> {
             None => None,
         };
         let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
-        let (job, report) = build_job(plan, frame, light, camera)?;
+        let (job, report) = build_job(plan, frame, light, camera, &mut self.lsq)?;
         self.run_view(&camera, Some(images), Stages::ALL, &job)?;
         Ok(report)
     }
@@ -297,7 +304,7 @@ impl<'a> Renderer<'a> {
             None => None,
         };
         let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
-        let (job, _) = build_job(plan, frame, light, camera)?;
+        let (job, _) = build_job(plan, frame, light, camera, &mut self.lsq)?;
         self.run_view(
             &camera,
             None,
@@ -511,6 +518,7 @@ fn build_job(
     frame: &Frame,
     light: Option<(Light, [f64; 3])>,
     camera: Camera,
+    cache: &mut Vec<LsAxis>,
 ) -> Result<(Job, FrameReport), Error> {
     let dir = camera.dir;
     let fit_target = (plan.tolerance() * 0.02).max(2e-8);
@@ -535,10 +543,32 @@ fn build_job(
             } else if r > 0.0 {
                 estimate = plan.estimate().cued();
             }
-            let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
-            let axes = [axes[0]?, axes[1]?, axes[2]?];
-            kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
-            (Kernels::Tables(Box::new(axes)), shading(r), None)
+            if plan.weights() == Weights::LeastSquares {
+                let widths = plan.exponential_widths(r, dir)?;
+                let mut tables = Vec::with_capacity(3);
+                for d in 0..3 {
+                    let (n, m) = (plan.dims()[d], plan.grid()[d]);
+                    let i = match cache
+                        .iter()
+                        .position(|s| s.width() == widths[d] && s.samples() == n && s.grid() == m)
+                    {
+                        Some(i) => i,
+                        None => {
+                            cache.push(LsAxis::new(widths[d], n, m, plan.deapodization())?);
+                            cache.len() - 1
+                        }
+                    };
+                    tables.push(cache[i].table(r * dir[d], plan.table().degree(), fit_target)?);
+                }
+                kernel_width = widths.iter().copied().max().unwrap_or(kernel_width);
+                let axes = [tables[0], tables[1], tables[2]];
+                (Kernels::Cue(Box::new(axes)), shading(r), None)
+            } else {
+                let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+                let axes = [axes[0]?, axes[1]?, axes[2]?];
+                kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
+                (Kernels::Tables(Box::new(axes)), shading(r), None)
+            }
         }
         DepthCue::ExponentialConvolved {
             extinction: r,
@@ -734,6 +764,10 @@ impl ViewCtx<'_, '_> {
                 f(self.setup, self.datas, self.camera, o)
             }
             Kernels::Tables(axes) => {
+                let setup = TableSetup::new(&self.spectra[0], [&axes[0], &axes[1], &axes[2]]);
+                tables_dispatch(&setup, self.datas, self.camera, o)
+            }
+            Kernels::Cue(axes) => {
                 let setup = TableSetup::new(&self.spectra[0], [&axes[0], &axes[1], &axes[2]]);
                 tables_dispatch(&setup, self.datas, self.camera, o)
             }

@@ -95,6 +95,32 @@ pub fn duplicate_lanes(w: f32x8) -> (f32x8, f32x8) {
     }
 }
 
+/// Interleaves the real parts `re` and imaginary parts `im` of 8 complex numbers:
+/// `([r0, i0, .., r3, i3], [r4, i4, .., r7, i7])`.
+#[inline(always)]
+pub fn interleave(re: f32x8, im: f32x8) -> (f32x8, f32x8) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    {
+        use core::arch::x86_64::__m256;
+        let r = safe_arch::m256(<__m256>::from(re));
+        let i = safe_arch::m256(<__m256>::from(im));
+        let lo = safe_arch::unpack_lo_m256(r, i); // r0 i0 r1 i1 | r4 i4 r5 i5
+        let hi = safe_arch::unpack_hi_m256(r, i); // r2 i2 r3 i3 | r6 i6 r7 i7
+        (
+            f32x8::from(safe_arch::permute2z_m256::<0x20>(lo, hi).0),
+            f32x8::from(safe_arch::permute2z_m256::<0x31>(lo, hi).0),
+        )
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        let (r, i) = (re.to_array(), im.to_array());
+        (
+            f32x8::new([r[0], i[0], r[1], i[1], r[2], i[2], r[3], i[3]]),
+            f32x8::new([r[4], i[4], r[5], i[5], r[6], i[6], r[7], i[7]]),
+        )
+    }
+}
+
 /// `-i v` (forward radix-4 rotation): `(re, im) -> (im, -re)`.
 #[inline(always)]
 pub fn mul_neg_i(v: f32x8) -> f32x8 {
@@ -330,6 +356,12 @@ mod tests {
         assert_eq!(l1.to_array(), [5.0, 5.0, 6.0, 6.0, 7.0, 7.0, 8.0, 8.0]);
         let s = reduce_complex(v);
         assert!(close(s, x[0] + x[1] + x[2] + x[3]));
+        let (i0, i1) = interleave(
+            f32x8::new([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]),
+            f32x8::new([-1.0, -2.0, -3.0, -4.0, -5.0, -6.0, -7.0, -8.0]),
+        );
+        assert_eq!(i0.to_array(), [1.0, -1.0, 2.0, -2.0, 3.0, -3.0, 4.0, -4.0]);
+        assert_eq!(i1.to_array(), [5.0, -5.0, 6.0, -6.0, 7.0, -7.0, 8.0, -8.0]);
         let v16 = <f32x16 as Vector>::from_halves(pack(x), pack(y));
         let sw = v16.swap_pairs().to_complex();
         for i in 0..4 {

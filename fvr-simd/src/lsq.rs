@@ -1,0 +1,422 @@
+//! The exponential cue's per-view least-squares weights, built fast.
+//!
+//! fvr-core builds them per view and axis (`Plan::exponential_table` ->
+//! `kernel::least_squares::AxisSystem::complex_table`): for each offset u it needs (7 probes +
+//! `degree + 1` Chebyshev nodes per degree tried) it sums, over the axis's sample positions x,
+//! `c(x) exp(-a x) exp(-2 pi i s_t x / M)` for every tap t, evaluating the deapodization `c`
+//! (a 32-term Clenshaw sum), the target and two `sincos` per position, and then solves with
+//! the Cholesky factor of the (view-independent) normal matrix. At N = 128, eps = 1e-6 that is
+//! ~1 ms per view on one core, as much as a plain view's slice.
+//!
+//! Here the same least-squares problem is solved with the view-independent parts kept across
+//! views ([`LsAxis`], cached per axis and width in the renderer): the positions, `c(x)`, the
+//! tap exponentials `E_t(x) = exp(2 pi i t x / M)` and the Cholesky factor. Per view only
+//! `h(x) = c(x) exp(-a x)` is formed once; per offset one `sincos` per position gives
+//! `g(x) = h(x) exp(-2 pi i (w/2 - u) x / M)`, and the right-hand side `b_t = sum_x g(x)
+//! E_t(x)` is `w` dot products in `f64x4`. The degree search, the nodes, the Chebyshev to
+//! monomial conversion and the f32 rounding follow fvr-core step by step (same degree rule,
+//! same probes), so the table is fvr-core's up to f64 summation order (the weights agree to
+//! ~1e-15 relative; the f32 coefficients to their last bit, occasionally one ulp). The
+//! result is a [`CueTable`], an [`AxisKernel`] with fvr-core's Horner evaluation.
+
+use fvr_core::kernel::deapod::Deapodization;
+use fvr_core::kernel::table::{MAX_DEGREE, MAX_WIDTH};
+use fvr_core::slice::AxisKernel;
+use fvr_core::Error;
+use num_complex::{Complex32, Complex64};
+use wide::{f32x8, f64x4};
+
+/// Positions per axis used in the sums: all of them up to this many, else evenly spaced
+/// (fvr-core's `MAX_POSITIONS`).
+const MAX_POSITIONS: usize = 256;
+
+/// A kernel of width `w` as `w` polynomials in `v = 2u - 1` with complex f32 coefficients
+/// (the layout and evaluation of fvr-core's `ComplexTable`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CueTable {
+    width: usize,
+    degree: usize,
+    coeffs: [[Complex32; MAX_WIDTH]; MAX_DEGREE + 1],
+    /// The same coefficients split for the vector Horner: `split[p][h] = (re, im)` of taps
+    /// `8h .. 8h + 8`.
+    split: [[(f32x8, f32x8); 2]; MAX_DEGREE + 1],
+}
+
+impl CueTable {
+    fn from_coeffs(
+        width: usize,
+        degree: usize,
+        coeffs: [[Complex32; MAX_WIDTH]; MAX_DEGREE + 1],
+    ) -> CueTable {
+        let mut split = [[(f32x8::ZERO, f32x8::ZERO); 2]; MAX_DEGREE + 1];
+        for (p, row) in coeffs.iter().enumerate() {
+            for h in 0..2 {
+                let c = &row[8 * h..8 * h + 8];
+                split[p][h] = (
+                    f32x8::new(core::array::from_fn(|t| c[t].re)),
+                    f32x8::new(core::array::from_fn(|t| c[t].im)),
+                );
+            }
+        }
+        CueTable {
+            width,
+            degree,
+            coeffs,
+            split,
+        }
+    }
+
+    /// Polynomial degree per tap.
+    pub fn degree(&self) -> usize {
+        self.degree
+    }
+
+    /// The weight of tap `t` at offset `u`, in f64 from the stored coefficients.
+    pub fn value(&self, t: usize, u: f64) -> Complex64 {
+        if t >= self.width {
+            return Complex64::new(0.0, 0.0);
+        }
+        let v = 2.0 * u - 1.0;
+        let c = |p: usize| {
+            let z = self.coeffs[p][t];
+            Complex64::new(z.re as f64, z.im as f64)
+        };
+        let mut acc = c(self.degree);
+        for p in (0..self.degree).rev() {
+            acc = acc * v + c(p);
+        }
+        acc
+    }
+}
+
+impl AxisKernel for CueTable {
+    type W = Complex32;
+    fn width(&self) -> usize {
+        self.width
+    }
+    /// Horner in `v = 2u - 1` with FMAs on `f32x8` vectors of 8 taps' real and imaginary
+    /// parts (only the vectors the width needs), interleaved into `out` at the end. Taps from
+    /// the width up to the next multiple of 8 are zero; later ones are left as they are.
+    #[inline(always)]
+    fn weights(&self, u: f32, out: &mut [Complex32; MAX_WIDTH]) {
+        let v = f32x8::splat(2.0 * u - 1.0);
+        let halves = self.width.div_ceil(8).min(2);
+        let d = self.degree;
+        let f: &mut [f32; 2 * MAX_WIDTH] = bytemuck::cast_mut(out);
+        for h in 0..halves {
+            let (mut re, mut im) = self.split[d][h];
+            for p in (0..d).rev() {
+                let (cr, ci) = self.split[p][h];
+                re = re.mul_add(v, cr);
+                im = im.mul_add(v, ci);
+            }
+            let (lo, hi) = crate::simd::interleave(re, im);
+            f[16 * h..16 * h + 8].copy_from_slice(&lo.to_array());
+            f[16 * h + 8..16 * h + 16].copy_from_slice(&hi.to_array());
+        }
+    }
+}
+
+/// The view-independent part of one axis's least-squares system.
+pub struct LsAxis {
+    width: usize,
+    n: usize,
+    m: f64,
+    /// Positions, padded with zero-weight entries to a multiple of 4.
+    x: Vec<f64>,
+    /// `c(x)` (0 in the padding).
+    c: Vec<f64>,
+    /// `E_t(x)`, real and imaginary parts, row t at `t * len`.
+    e_re: Vec<f64>,
+    e_im: Vec<f64>,
+    chol: [[f64; MAX_WIDTH]; MAX_WIDTH],
+}
+
+impl LsAxis {
+    /// The system for `width` taps on an axis of `n` samples padded to `m` (fvr-core's
+    /// `AxisSystem::new`, same positions, ridge and factorisation).
+    pub fn new(width: usize, n: usize, m: usize, deapod: &Deapodization) -> Result<LsAxis, Error> {
+        if width == 0 || width > MAX_WIDTH || n == 0 || m == 0 {
+            return Err(Error::InvalidKernel);
+        }
+        let positions = n.min(MAX_POSITIONS);
+        let span = (n as f64 - 1.0) * 0.5;
+        let mf = m as f64;
+        let position = |i: usize| {
+            if positions == 1 {
+                0.0
+            } else {
+                -span + 2.0 * span * i as f64 / (positions - 1) as f64
+            }
+        };
+        let len = positions.next_multiple_of(4);
+        let mut x = vec![0.0; len];
+        let mut c = vec![0.0; len];
+        let mut g = [0.0f64; MAX_WIDTH];
+        for i in 0..positions {
+            x[i] = position(i);
+            c[i] = deapod.factor(x[i] / mf);
+            let co = libm::cos(2.0 * core::f64::consts::PI * x[i] / mf);
+            let (mut prev, mut cur) = (co, 1.0);
+            for gk in g.iter_mut().take(width) {
+                *gk += c[i] * c[i] * cur;
+                let next = 2.0 * co * cur - prev;
+                prev = cur;
+                cur = next;
+            }
+        }
+        let ridge = 1e-13 * g[0];
+        let mut chol = [[0.0f64; MAX_WIDTH]; MAX_WIDTH];
+        for i in 0..width {
+            for j in 0..=i {
+                let mut v = g[i - j] + if i == j { ridge } else { 0.0 };
+                for k in 0..j {
+                    v -= chol[i][k] * chol[j][k];
+                }
+                if i == j {
+                    if v.is_nan() || v <= 0.0 {
+                        return Err(Error::InvalidKernel);
+                    }
+                    chol[i][i] = libm::sqrt(v);
+                } else {
+                    chol[i][j] = v / chol[j][j];
+                }
+            }
+        }
+        let mut e_re = vec![0.0; width * len];
+        let mut e_im = vec![0.0; width * len];
+        let tau = 2.0 * core::f64::consts::PI;
+        for t in 0..width {
+            for i in 0..positions {
+                let (s, co) = libm::sincos(tau * t as f64 * x[i] / mf);
+                e_re[t * len + i] = co;
+                e_im[t * len + i] = s;
+            }
+        }
+        Ok(LsAxis {
+            width,
+            n,
+            m: mf,
+            x,
+            c,
+            e_re,
+            e_im,
+            chol,
+        })
+    }
+
+    /// Taps.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Samples on the axis.
+    pub fn samples(&self) -> usize {
+        self.n
+    }
+
+    /// Padded grid length of the axis.
+    pub fn grid(&self) -> usize {
+        self.m as usize
+    }
+
+    /// The least-squares weights at offset `u` for the per-position target values `h = c(x)
+    /// T(x)`.
+    fn solve(&self, h: &[f64], u: f64, out: &mut [Complex64; MAX_WIDTH]) {
+        let w = self.width;
+        let len = self.x.len();
+        let tau = 2.0 * core::f64::consts::PI;
+        let mut g_re = [0.0f64; MAX_POSITIONS];
+        let mut g_im = [0.0f64; MAX_POSITIONS];
+        for i in 0..len {
+            let (s0, c0) = libm::sincos(-tau * (w as f64 * 0.5 - u) * self.x[i] / self.m);
+            g_re[i] = c0 * h[i];
+            g_im[i] = s0 * h[i];
+        }
+        let mut b = [Complex64::new(0.0, 0.0); MAX_WIDTH];
+        let load = |v: &[f64], i: usize| f64x4::new([v[i], v[i + 1], v[i + 2], v[i + 3]]);
+        for (t, bt) in b.iter_mut().enumerate().take(w) {
+            let er = &self.e_re[t * len..][..len];
+            let ei = &self.e_im[t * len..][..len];
+            let (mut re, mut im) = (f64x4::ZERO, f64x4::ZERO);
+            for i in (0..len).step_by(4) {
+                let (gr, gi) = (load(&g_re, i), load(&g_im, i));
+                let (xr, xi) = (load(er, i), load(ei, i));
+                re = gr.mul_add(xr, re) - gi * xi;
+                im = gr.mul_add(xi, im) + gi * xr;
+            }
+            *bt = Complex64::new(re.reduce_add(), im.reduce_add());
+        }
+        let mut y = [Complex64::new(0.0, 0.0); MAX_WIDTH];
+        for i in 0..w {
+            let mut v = b[i];
+            for k in 0..i {
+                v -= y[k] * self.chol[i][k];
+            }
+            y[i] = v / self.chol[i][i];
+        }
+        for i in (0..w).rev() {
+            let mut v = y[i];
+            for k in i + 1..w {
+                v -= out[k] * self.chol[k][i];
+            }
+            out[i] = v / self.chol[i][i];
+        }
+    }
+
+    /// The table for the target `exp(-a x)` (fvr-core's `complex_table(a, degree, fit)`).
+    pub fn table(&self, a: f64, start: usize, fit: f64) -> Result<CueTable, Error> {
+        if !a.is_finite() {
+            return Err(Error::InvalidCue);
+        }
+        let len = self.x.len();
+        let mut h = [0.0f64; MAX_POSITIONS];
+        for i in 0..len {
+            h[i] = self.c[i] * libm::exp(-a * self.x[i]);
+        }
+        let h = &h[..len];
+        let w = self.width;
+        // The degree rule of fvr-core's `degree_for`: 7 probe offsets between the nodes.
+        const PROBES: usize = 7;
+        let mut probes = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; PROBES];
+        let mut peak = 0.0f64;
+        for (i, p) in probes.iter_mut().enumerate() {
+            self.solve(h, (i as f64 + 0.5) / PROBES as f64, p);
+            peak = p.iter().take(w).fold(peak, |m, v| m.max(v.norm()));
+        }
+        let peak = if peak > 0.0 { peak } else { 1.0 };
+        let mut degree = start.min(MAX_DEGREE);
+        loop {
+            let mono = self.monomials(h, degree);
+            let mut err = 0.0f64;
+            for (i, p) in probes.iter().enumerate() {
+                let v = 2.0 * ((i as f64 + 0.5) / PROBES as f64) - 1.0;
+                for t in 0..w {
+                    let mut acc = Complex64::new(0.0, 0.0);
+                    for q in (0..=degree).rev() {
+                        acc = acc * v + mono[t][q];
+                    }
+                    err = err.max((acc - p[t]).norm() / peak);
+                }
+            }
+            if err <= fit || degree >= MAX_DEGREE {
+                let mut coeffs = [[Complex32::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
+                for t in 0..w {
+                    for p in 0..=degree {
+                        coeffs[p][t] = Complex32::new(mono[t][p].re as f32, mono[t][p].im as f32);
+                    }
+                }
+                return Ok(CueTable::from_coeffs(w, degree, coeffs));
+            }
+            degree = (degree + 2).min(MAX_DEGREE);
+        }
+    }
+
+    /// Per tap, the monomial coefficients (in `v = 2u - 1`) of the Chebyshev interpolant of the
+    /// weights through the `degree + 1` nodes (fvr-core's `chebyshev_from_nodes`).
+    fn monomials(&self, h: &[f64], degree: usize) -> [[Complex64; MAX_DEGREE + 1]; MAX_WIDTH] {
+        let n = degree + 1;
+        let mut nodes = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
+        for (j, node) in nodes.iter_mut().enumerate().take(n) {
+            let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
+            let u = 0.5 * (libm::cos(theta) + 1.0);
+            self.solve(h, u, node);
+        }
+        let mut out = [[Complex64::new(0.0, 0.0); MAX_DEGREE + 1]; MAX_WIDTH];
+        let mut cosines = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
+        for (j, row) in cosines.iter_mut().enumerate().take(n) {
+            let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
+            for (m, c) in row.iter_mut().enumerate().take(n) {
+                *c = libm::cos(m as f64 * theta);
+            }
+        }
+        for (t, o) in out.iter_mut().enumerate().take(self.width) {
+            let mut cheb = [Complex64::new(0.0, 0.0); MAX_DEGREE + 1];
+            for j in 0..n {
+                let fv = nodes[j][t];
+                for (m, c) in cheb.iter_mut().enumerate().take(n) {
+                    *c += fv * cosines[j][m];
+                }
+            }
+            for (m, c) in cheb.iter_mut().enumerate().take(n) {
+                *c *= if m == 0 { 1.0 } else { 2.0 } / n as f64;
+            }
+            *o = to_monomial(&cheb, degree);
+        }
+        out
+    }
+}
+
+/// Chebyshev coefficients `c[0..=degree]` as monomial coefficients (fvr-core's recurrence).
+fn to_monomial(c: &[Complex64; MAX_DEGREE + 1], degree: usize) -> [Complex64; MAX_DEGREE + 1] {
+    let mut out = [Complex64::new(0.0, 0.0); MAX_DEGREE + 1];
+    let mut t_prev = [0.0f64; MAX_DEGREE + 1];
+    let mut t_cur = [0.0f64; MAX_DEGREE + 1];
+    t_prev[0] = 1.0;
+    out[0] += c[0];
+    if degree == 0 {
+        return out;
+    }
+    t_cur[1] = 1.0;
+    for p in 0..=degree {
+        out[p] += c[1] * t_cur[p];
+    }
+    for m in 2..=degree {
+        let mut next = [0.0f64; MAX_DEGREE + 1];
+        for p in 0..=degree {
+            let up = if p > 0 { 2.0 * t_cur[p - 1] } else { 0.0 };
+            next[p] = up - t_prev[p];
+        }
+        for p in 0..=degree {
+            out[p] += c[m] * next[p];
+        }
+        t_prev = t_cur;
+        t_cur = next;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fvr_core::{Plan, PlanRequest};
+
+    /// The fast build against fvr-core's `exponential_table`: same width and degree, weights
+    /// equal to f32 roundoff at every offset.
+    #[test]
+    fn tables_match_core() {
+        for (dims, eps, r) in [
+            ([32, 32, 32], 1e-6, 2.0 / 32.0),
+            ([40, 24, 30], 1e-4, 8.0 / 40.0),
+        ] {
+            let req = PlanRequest {
+                max_extinction: r,
+                ..PlanRequest::tolerance(eps)
+            };
+            let plan = Plan::new(dims, &req).unwrap();
+            let fit = (plan.tolerance() * 0.02).max(2e-8);
+            let dir = [0.31f64, -0.52, 0.79];
+            let norm = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+            let widths = plan.exponential_widths(r, dir.map(|v| v / norm)).unwrap();
+            for d in 0..3 {
+                let a = r * dir[d] / norm;
+                let want = plan.exponential_table(d, a, fit).unwrap();
+                let sys =
+                    LsAxis::new(widths[d], dims[d], plan.grid()[d], plan.deapodization()).unwrap();
+                let got = sys.table(a, plan.table().degree(), fit).unwrap();
+                assert_eq!(got.width(), want.width());
+                assert_eq!(got.degree(), want.degree(), "axis {d}");
+                let peak = (0..want.width())
+                    .map(|t| want.value(t, 0.5).norm())
+                    .fold(0.0, f64::max);
+                for i in 0..=20 {
+                    let u = i as f64 / 20.0;
+                    for t in 0..want.width() {
+                        let e = (got.value(t, u) - want.value(t, u)).norm() / peak;
+                        assert!(e < 1e-6, "axis {d} tap {t} u {u}: {e:.2e}");
+                    }
+                }
+            }
+        }
+    }
+}
