@@ -538,3 +538,98 @@ fn every_cue_and_shading_matches_core() {
         );
     }
 }
+
+/// The threaded ray caster is fvr-core's, bitwise, for every thread count: trilinear and
+/// B-spline, homogeneous extinction and a density, with shading, with and without the
+/// transmittance output; errors are the same too.
+#[test]
+fn threaded_ray_caster_is_core_bitwise() {
+    use fvr_core::raycast::{Integration, Interpolation, Opacity, RayCast};
+    use fvr_core::Light;
+    let dims = [18, 15, 13];
+    let volume = sample_blobs(dims, &random_blobs(dims, 4, 61));
+    let gamma: Vec<f32> = volume.iter().map(|v| 0.05 * v).collect();
+    let light = Light {
+        direction: [0.3, -0.5, 0.8],
+        ambient: 0.4,
+        diffuse: 0.6,
+    };
+    let configs = [
+        (
+            Interpolation::BandLimited,
+            Opacity::Homogeneous { extinction: 0.04 },
+            Integration::Continuous { tolerance: 1e-5 },
+            None,
+        ),
+        (
+            Interpolation::Trilinear,
+            Opacity::Homogeneous { extinction: 0.0 },
+            Integration::Discrete { step: 0.5 },
+            Some(light),
+        ),
+        (
+            Interpolation::BSpline { degree: 3 },
+            Opacity::Density { gamma: &gamma },
+            Integration::Continuous { tolerance: 1e-4 },
+            Some(light),
+        ),
+    ];
+    for (interpolation, opacity, integration, light) in configs {
+        let rc = RayCast {
+            background: 0.1,
+            opacity,
+            integration,
+            interpolation,
+            light,
+            ..RayCast::new(&volume, dims)
+        };
+        for view in test_views(2, 5) {
+            let size = covering_size(&view, dims);
+            let cam = Camera::new(&view, size, dims).unwrap();
+            let n = size.width * size.height;
+            let mut scratch = vec![0.0f64; rc.scratch_len()];
+            let (mut want, mut want_t) = (vec![0.0f32; n], vec![0.0f32; n]);
+            let want_rep = rc
+                .render(&cam, &mut want, Some(&mut want_t), &mut scratch)
+                .unwrap();
+            for threads in [1, 2, 3] {
+                let (mut img, mut tr) = (vec![0.0f32; n], vec![0.0f32; n]);
+                let rep = fvr_simd::raycast::render(
+                    &rc,
+                    &cam,
+                    &mut img,
+                    Some(&mut tr),
+                    &mut scratch,
+                    threads,
+                )
+                .unwrap();
+                assert_eq!(img, want, "{interpolation:?} threads {threads}");
+                assert_eq!(tr, want_t);
+                assert_eq!(rep, want_rep);
+                let mut plain = vec![0.0f32; n];
+                fvr_simd::raycast::render(&rc, &cam, &mut plain, None, &mut scratch, threads)
+                    .unwrap();
+                assert_eq!(plain, want);
+            }
+        }
+    }
+    // Errors as fvr-core reports them.
+    let rc = RayCast::new(&volume, dims);
+    let cam = Camera::new(
+        &View::along([0.0, 0.0, 1.0]),
+        covering_size(&View::along([0.0, 0.0, 1.0]), dims),
+        dims,
+    )
+    .unwrap();
+    let mut scratch = vec![0.0f64; rc.scratch_len()];
+    let mut small = vec![0.0f32; 3];
+    assert!(matches!(
+        fvr_simd::raycast::render(&rc, &cam, &mut small, None, &mut scratch, 2),
+        Err(Error::BufferSize { .. })
+    ));
+    let mut img = vec![0.0f32; cam.size.width * cam.size.height];
+    assert!(matches!(
+        fvr_simd::raycast::render(&rc, &cam, &mut img, None, &mut [], 2),
+        Err(Error::BufferSize { .. })
+    ));
+}

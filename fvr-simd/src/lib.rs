@@ -31,6 +31,7 @@
 pub mod cued;
 pub mod lsq;
 pub mod prepare;
+pub mod raycast;
 pub mod render;
 pub mod rfft;
 pub mod simd;
