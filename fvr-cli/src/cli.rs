@@ -66,9 +66,10 @@ pub enum Command {
     /// The paper's test scenes, each beside the spatial ray caster's image of the same view
     #[command(after_help = DEMO_EXAMPLES)]
     Demo(DemoCmd),
-    /// (planned) timing and accuracy of the stages
-    #[command(hide = true)]
-    Bench(PlannedCmd),
+    /// Time and measure K views spread over the sphere from one prepared spectrum (JSON with
+    /// --json); sweeps tolerances, backends, threads and N, and draws the speed-error curve
+    #[command(after_help = BENCH_EXAMPLES)]
+    Bench(BenchCmd),
 }
 
 const RENDER_EXAMPLES: &str = "\
@@ -91,6 +92,24 @@ Depth cues weight each point by w(t), t = V.x its depth from the volume centre (
   linear      w = 1 - R t, or C_avg + C_cue t with --linear C_AVG,C_CUE (Totsuka-Levoy)
 --extinction alone means --cue exp. A .npy holds I(b) exactly, in the units of the volume;
 with --normalise it holds the paper's p / (1 - beta_final) instead.";
+
+const BENCH_EXAMPLES: &str = "\
+Examples:
+  fvr bench --phantom blobs:128 --views 64 --tolerance 3e-4 --threads 2 --json
+  fvr bench --phantom blobs:128 --sweep-tolerance 1e-2,1e-3,3e-4,1e-6 --svg curve.svg
+  fvr bench --phantom blobs:64 --sweep-backend core,simd --sweep-threads 1,2
+  fvr bench --phantom blobs --sweep-n 32,64,128,256 --tolerance 3e-4
+  fvr bench --phantom blobs:128 --cue exp --extinction 0.0156 --tolerance 1e-6
+  fvr bench ct_head.nrrd --views 16 --tolerance 1e-3
+
+Views: V_i = (r cos phi, r sin phi, z), z = 1 - (2i+1)/K, r = sqrt(1 - z^2), phi = i pi (3 -
+sqrt 5) (the peer benchmark's), up hint (0,1,0), or (0,0,1) when |V_y| > 0.99; images N x N
+(the largest dim; --size to change). ms_per_view is the median over the K views of slice +
+inverse 2D FFT + crop (one render call each, after one untimed warm-up view). error is the
+relative L2 error of view 0's slice values at random points (--reference-points, not on the
+Nyquist row or column) against a float64 brute-force DTFT of the exact model, which by
+Parseval estimates the image error; for the phantom error_closed_form compares the image with
+the blobs' closed form (plain and exp cues).";
 
 const INFO_EXAMPLES: &str = "\
 Examples:
@@ -255,19 +274,21 @@ pub struct LookOpts {
     pub diffuse: Option<f64>,
 }
 
-/// Options reserved for features not implemented yet. They parse, so scripts and the other
-/// engineers' work have one place to land, but any value other than the plain renderer's is
-/// refused by [`PlannedOpts::refuse_unimplemented`].
+/// Which implementation renders, on how many threads, in which arithmetic. The fixed-point
+/// precisions parse (another engineer's pipeline will land here) and are refused by
+/// [`PlannedOpts::refuse_unimplemented`] until they exist.
 #[derive(Args, Debug, Clone)]
+#[command(next_help_heading = "Engine")]
 pub struct PlannedOpts {
-    /// (planned) arithmetic of the renderer
-    #[arg(long, hide = true, value_enum, default_value_t = Precision::F32)]
+    /// Arithmetic of the renderer (only f32 so far; q31 and q15 are planned)
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
     pub precision: Precision,
-    /// (planned) which implementation renders
-    #[arg(long, hide = true, value_enum, default_value_t = Backend::Core)]
+    /// Which implementation renders: simd (fvr-simd: SIMD and threads) or core (fvr-core: the
+    /// scalar reference, one thread)
+    #[arg(long, value_enum, default_value_t = Backend::Simd)]
     pub backend: Backend,
-    /// (planned) worker threads
-    #[arg(long, hide = true, value_name = "T")]
+    /// Worker threads of the simd backend [default: the available cores]
+    #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
 }
 
@@ -374,11 +395,61 @@ pub struct DemoCmd {
     pub tolerance: f64,
 }
 
-/// Arguments of a planned subcommand, taken as they come.
 #[derive(Args, Debug)]
-pub struct PlannedCmd {
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true, hide = true)]
-    pub args: Vec<String>,
+pub struct BenchCmd {
+    #[command(flatten)]
+    pub input: InputArgs,
+    #[command(flatten)]
+    pub opts: RenderOpts,
+    /// Views per configuration, spread evenly over the sphere (Fibonacci)
+    #[arg(long, value_name = "K", default_value_t = 16, help_heading = "Bench")]
+    pub views: usize,
+    /// Sweep the tolerance over these values (instead of --tolerance)
+    #[arg(
+        long,
+        value_name = "EPS,..",
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        help_heading = "Bench"
+    )]
+    pub sweep_tolerance: Vec<f64>,
+    /// Sweep the backend
+    #[arg(
+        long,
+        value_name = "B,..",
+        value_delimiter = ',',
+        value_enum,
+        help_heading = "Bench"
+    )]
+    pub sweep_backend: Vec<Backend>,
+    /// Sweep the thread count (simd backend)
+    #[arg(
+        long,
+        value_name = "T,..",
+        value_delimiter = ',',
+        help_heading = "Bench"
+    )]
+    pub sweep_threads: Vec<usize>,
+    /// Sweep the size N of the phantom (--phantom only); fits the growth exponent of the
+    /// per-view time
+    #[arg(
+        long,
+        value_name = "N,..",
+        value_delimiter = ',',
+        help_heading = "Bench"
+    )]
+    pub sweep_n: Vec<usize>,
+    /// Write the speed-error curve (ms per view against error, one line per backend and
+    /// thread count) as an SVG plot
+    #[arg(long, value_name = "FILE", help_heading = "Bench")]
+    pub svg: Option<PathBuf>,
+    /// Slice points of view 0 checked against the brute-force DTFT [default: 4000, fewer
+    /// above 128^3 voxels so the reference stays within seconds]
+    #[arg(long, value_name = "P", help_heading = "Bench")]
+    pub reference_points: Option<usize>,
+    /// Prepares timed per configuration (the median is reported)
+    #[arg(long, value_name = "R", default_value_t = 3, help_heading = "Bench")]
+    pub prepare_reps: usize,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -442,30 +513,71 @@ pub enum Precision {
     Q15,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Backend {
     Core,
     Simd,
 }
 
 impl PlannedOpts {
-    /// Refuses every planned option set to something the plain renderer does not already do.
+    /// Refuses what is not implemented (fixed-point precisions) or contradictory (threads for
+    /// the one-thread core backend, zero threads).
     pub fn refuse_unimplemented(&self) -> Result<(), String> {
-        let not_yet = |what: String| Err(format!("{what} is not implemented yet"));
         if self.precision != Precision::F32 {
-            return not_yet(format!(
-                "--precision {}",
+            return Err(format!(
+                "--precision {} is not implemented yet",
                 self.precision.to_possible_value().unwrap().get_name()
             ));
         }
-        if self.backend != Backend::Core {
-            return not_yet("--backend simd".into());
+        check_threads(self.backend, self.threads)
+    }
+
+    /// fvr-core in f32 (the reference `fvr demo` renders with).
+    pub fn core() -> PlannedOpts {
+        PlannedOpts {
+            precision: Precision::F32,
+            backend: Backend::Core,
+            threads: None,
         }
-        match self.threads {
-            None | Some(1) => {}
-            Some(t) => return not_yet(format!("--threads {t} (fvr-core renders on one thread)")),
+    }
+
+    /// Threads the backend runs on: the simd backend's `--threads` (default: the available
+    /// cores), 1 for the core backend.
+    pub fn thread_count(&self) -> usize {
+        thread_count(self.backend, self.threads)
+    }
+}
+
+/// Checks a thread count for a backend.
+pub fn check_threads(backend: Backend, threads: Option<usize>) -> Result<(), String> {
+    match (backend, threads) {
+        (_, Some(0)) => Err("--threads 0: give at least 1 thread".into()),
+        (Backend::Core, Some(t)) if t > 1 => Err(format!(
+            "--threads {t}: the core backend (fvr-core) renders on one thread; use --backend \
+             simd"
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Threads a backend runs on.
+pub fn thread_count(backend: Backend, threads: Option<usize>) -> usize {
+    match backend {
+        Backend::Core => 1,
+        Backend::Simd => {
+            threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         }
-        Ok(())
+    }
+}
+
+impl Backend {
+    /// The name as the command line spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Core => "core",
+            Backend::Simd => "simd",
+        }
     }
 }
 

@@ -81,7 +81,7 @@ fn subcommand(args: &[OsString]) -> Option<&'static str> {
         .iter()
         .skip(1)
         .find(|a| !a.to_string_lossy().starts_with('-'))?;
-    ["render", "info", "turntable", "demo"]
+    ["render", "info", "turntable", "demo", "bench"]
         .into_iter()
         .find(|&s| first.to_str() == Some(s))
 }
@@ -104,7 +104,7 @@ fn one_line(e: &clap::Error, sub: Option<&str>) -> String {
         e.kind(),
         ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand | ErrorKind::MissingSubcommand
     ) {
-        return "a subcommand is required: render, info, turntable or demo; see 'fvr --help'"
+        return "a subcommand is required: render, info, turntable, demo or bench; see 'fvr --help'"
             .into();
     }
     let text = e.render().to_string();

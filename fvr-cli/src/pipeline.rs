@@ -5,7 +5,8 @@
 //! with one line naming the problem. Nothing here writes a file.
 
 use crate::cli::{
-    BackgroundArg, EndianArg, InputArgs, KernelArg, Phantom, RenderOpts, Scene, SpacingArg,
+    Backend, BackgroundArg, EndianArg, InputArgs, KernelArg, Phantom, PlannedOpts, RenderOpts,
+    Scene, SpacingArg,
 };
 use crate::colour::{self, Emission};
 use crate::failure::{buffer, Failure};
@@ -378,17 +379,37 @@ pub fn prepare(
     Ok((spectrum, c))
 }
 
-/// Prepares one spectrum per emission volume (one scratch serves them all; each volume is
-/// freed once its spectrum exists). Returns the spectra and the backgrounds split off.
+/// Prepares one spectrum per emission volume with the chosen backend (for fvr-core one
+/// scratch serves them all; each volume is freed once its spectrum exists). Returns the
+/// spectra and the backgrounds split off.
 pub fn prepare_all(
     plan: &Plan,
     volumes: Vec<Vec<f32>>,
     bg: Background,
     progress: Progress,
+    engine: &PlannedOpts,
 ) -> Result<Vec<(Vec<Complex32>, f32)>, Failure> {
     let zero = Complex32::new(0.0, 0.0);
-    let mut scratch = buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
     let k = volumes.len();
+    if engine.backend == Backend::Simd {
+        let threads = engine.thread_count();
+        let mut out = Vec::with_capacity(k);
+        for (i, data) in volumes.into_iter().enumerate() {
+            let what = if k == 1 {
+                "preparing the spectrum (3D FFT)".to_string()
+            } else {
+                format!("preparing spectrum {} of {k} (3D FFT)", i + 1)
+            };
+            let stage = progress.spinner(&what);
+            let s = fvr_simd::prepare(plan, &data, bg, threads)
+                .map_err(|e| Failure::core("prepare", e))?;
+            stage.finish();
+            drop(data);
+            out.push(s.into_parts());
+        }
+        return Ok(out);
+    }
+    let mut scratch = buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
     let mut out = Vec::with_capacity(k);
     for (i, data) in volumes.into_iter().enumerate() {
         let mut spectrum = buffer(plan.spectrum_len(), zero, "spectrum")?;
@@ -419,6 +440,55 @@ pub fn spectra<'a>(
         .collect()
 }
 
+/// The renderer of a command: fvr-core's (one thread, a workspace) or fvr-simd's (its own
+/// per-thread workspaces, the channels sharing the per-view kernels and per-point setup).
+pub enum Engine<'a> {
+    /// fvr-core's `render_channels`.
+    Core {
+        /// The workspace of the largest view.
+        workspace: Vec<Complex32>,
+    },
+    /// fvr-simd's renderer over all channels.
+    Simd(Box<fvr_simd::Renderer<'a>>),
+}
+
+impl<'a> Engine<'a> {
+    /// The engine `opts` asks for over `spectra`; `workspace` is the core backend's need.
+    pub fn new(
+        opts: &PlannedOpts,
+        spectra: &[Spectrum<'a>],
+        workspace: usize,
+    ) -> Result<Engine<'a>, Failure> {
+        Ok(match opts.backend {
+            Backend::Core => Engine::Core {
+                workspace: buffer(workspace, Complex32::new(0.0, 0.0), "workspace")?,
+            },
+            Backend::Simd => Engine::Simd(Box::new(
+                fvr_simd::Renderer::channels(spectra.iter().copied(), opts.thread_count())
+                    .map_err(|e| Failure::core("renderer", e))?,
+            )),
+        })
+    }
+
+    /// Renders `frame` of every spectrum into `views`.
+    pub fn render(
+        &mut self,
+        spectra: &[Spectrum],
+        frame: &Frame,
+        views: &mut [&mut [f32]],
+    ) -> Result<FrameReport, Error> {
+        match self {
+            Engine::Core { workspace } => fvr_core::render_channels(
+                &spectra.iter().collect::<Vec<_>>(),
+                frame,
+                views,
+                workspace,
+            ),
+            Engine::Simd(r) => r.render_channels(frame, views),
+        }
+    }
+}
+
 /// Renders one frame of every spectrum into `images` (one per spectrum, each at least
 /// width x height), then applies `--normalise`.
 pub fn render_frame(
@@ -426,28 +496,24 @@ pub fn render_frame(
     frame: &Frame,
     look: &Look,
     images: &mut [Vec<f32>],
-    workspace: &mut [Complex32],
+    engine: &mut Engine,
 ) -> Result<FrameReport, Failure> {
     let mut views: Vec<&mut [f32]> = images.iter_mut().map(|i| i.as_mut_slice()).collect();
-    let report = fvr_core::render_channels(
-        &spectra.iter().collect::<Vec<_>>(),
-        frame,
-        &mut views,
-        workspace,
-    )
-    .map_err(|e| match e {
-        Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
-            "--extinction {}: this view's estimated error {best:.1e} misses --tolerance \
+    let report = engine
+        .render(spectra, frame, &mut views)
+        .map_err(|e| match e {
+            Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
+                "--extinction {}: this view's estimated error {best:.1e} misses --tolerance \
              {requested:e}; lower R, raise the tolerance, or pass --best-effort",
-            frame.cue.extinction()
-        )),
-        Error::ImageOverflow { row, col } => Failure::usage(format!(
-            "--extinction {}: pixel (row {row}, column {col}) overflows f32 (exp(-R t) in \
+                frame.cue.extinction()
+            )),
+            Error::ImageOverflow { row, col } => Failure::usage(format!(
+                "--extinction {}: pixel (row {row}, column {col}) overflows f32 (exp(-R t) in \
              front of the centre); lower R",
-            frame.cue.extinction()
-        )),
-        e => Failure::core("render", e),
-    })?;
+                frame.cue.extinction()
+            )),
+            e => Failure::core("render", e),
+        })?;
     if let Some(r) = look.normalise {
         let dims = spectra[0].plan().dims();
         for image in images.iter_mut() {

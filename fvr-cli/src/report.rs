@@ -287,6 +287,25 @@ pub struct OutputReport {
     pub image_max: f32,
 }
 
+/// Which implementation rendered, on how many threads.
+#[derive(Serialize, Debug, Clone)]
+pub struct EngineReport {
+    /// `core` (fvr-core, scalar) or `simd` (fvr-simd).
+    pub backend: crate::cli::Backend,
+    pub threads: usize,
+    pub precision: &'static str,
+}
+
+impl EngineReport {
+    pub fn new(o: &crate::cli::PlannedOpts) -> Self {
+        EngineReport {
+            backend: o.backend,
+            threads: o.thread_count(),
+            precision: "f32",
+        }
+    }
+}
+
 /// Seconds per stage; absent stages are null.
 #[derive(Serialize, Debug, Clone, Default)]
 pub struct Times {
@@ -309,6 +328,7 @@ pub struct RenderReport {
     pub plan: PlanReport,
     pub memory: MemoryReport,
     pub output: OutputReport,
+    pub engine: EngineReport,
     pub times: Times,
     pub notes: Vec<String>,
 }
@@ -354,6 +374,7 @@ pub struct TurntableReport {
     pub window_from: &'static str,
     pub bits: u8,
     pub outputs: Vec<String>,
+    pub engine: EngineReport,
     pub times: Times,
     pub notes: Vec<String>,
 }
@@ -558,6 +579,23 @@ fn memory_line(out: &mut String, m: &MemoryReport) {
     );
 }
 
+fn engine_line(out: &mut String, e: &EngineReport) {
+    let what = match e.backend {
+        crate::cli::Backend::Core => "fvr-core (scalar reference)",
+        crate::cli::Backend::Simd => "fvr-simd (SIMD)",
+    };
+    line(
+        out,
+        "engine",
+        format!(
+            "{what}, {} thread{}, {}",
+            e.threads,
+            if e.threads == 1 { "" } else { "s" },
+            e.precision
+        ),
+    );
+}
+
 fn times_line(out: &mut String, t: &Times, render_label: &str) {
     let mut parts = vec![format!("load {}", seconds(t.load))];
     if t.resample > 0.0005 {
@@ -647,6 +685,7 @@ impl Report for RenderReport {
             ),
         );
         memory_line(&mut out, &self.memory);
+        engine_line(&mut out, &self.engine);
         times_line(&mut out, &self.times, "slice+image");
         notes_lines(&mut out, &self.notes);
         let what = match (o.bits, o.window, o.channels) {
@@ -729,6 +768,7 @@ impl Report for TurntableReport {
         cue_lines(&mut out, &self.cue);
         colour_line(&mut out, &self.colour);
         memory_line(&mut out, &self.memory);
+        engine_line(&mut out, &self.engine);
         times_line(&mut out, &self.times, "slice+image (all frames)");
         notes_lines(&mut out, &self.notes);
         line(

@@ -475,26 +475,23 @@ fn help_and_planned_options() {
     ] {
         assert!(r.stdout.contains(key), "{key}");
     }
-    // Reserved options parse, and are refused with one line until implemented.
-    for extra in ["--precision=q15", "--backend=simd", "--threads=2"] {
-        let r = fvr([
-            "render",
-            "--phantom=blobs",
-            "--view=0,0,1",
-            "--out=x.png",
-            extra,
-        ]);
+    // The fixed-point precisions parse, and are refused with one line until implemented;
+    // contradictory engine options likewise.
+    for (extra, why) in [
+        ("--precision=q15", "not implemented yet"),
+        ("--threads=0", "at least 1"),
+        ("--backend=core --threads=2", "one thread"),
+    ] {
+        let mut args = vec!["render", "--phantom=blobs", "--view=0,0,1", "--out=x.png"];
+        args.extend(extra.split(' '));
+        let r = fvr(&args);
         assert_eq!(r.code, 2, "{extra}: {}", r.stderr);
-        assert!(
-            r.stderr.contains("not implemented yet"),
-            "{extra}: {}",
-            r.stderr
-        );
+        assert!(r.stderr.contains(why), "{extra}: {}", r.stderr);
         assert!(!Path::new("x.png").exists());
     }
     let r = fvr(["bench"]);
     assert_eq!(r.code, 2);
-    assert!(r.stderr.contains("not implemented yet"));
+    assert!(r.stderr.contains("no input"), "{}", r.stderr);
     assert!(fvr(["demo", "--help"]).ok().contains("ray caster"));
 }
 

@@ -354,7 +354,7 @@ fn png_with_a_window_in_physical_proportions() {
             "image",
             "memory",
         ];
-        let more = ["time", "note", "wrote", "cue", "widths", "colour"];
+        let more = ["time", "note", "wrote", "cue", "widths", "colour", "engine"];
         assert!(
             known.contains(&key) || more.contains(&key),
             "unexpected line {l:?}"
@@ -366,7 +366,8 @@ fn png_with_a_window_in_physical_proportions() {
     assert_eq!((pw, ph, bits), (w, h, 8));
     assert_eq!((w, h), (256, 256));
     for (&v, &p) in img.iter().zip(&px) {
-        let t = ((v as f64 - window[0]) / (window[1] - window[0])).clamp(0.0, 1.0);
+        // The writer's arithmetic: the tone map rounded to f32, then quantised in f32.
+        let t = (((v as f64 - window[0]) / (window[1] - window[0])) as f32).clamp(0.0, 1.0);
         assert_eq!(p, (t * 255.0 + 0.5) as u16);
     }
     // In physical proportions the 108 slices of 1.5 mm span 170 pixels of 0.957 mm: rows

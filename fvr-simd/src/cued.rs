@@ -44,6 +44,8 @@ pub struct TableSetup<'t, A: AxisKernel> {
     negative: [bool; 3],
     stride: [usize; 3],
     fits_i32: bool,
+    /// Per axis and vector of 8 taps: all ones in the lanes of real taps (`t < width`).
+    keep: [[i32x8; 2]; 3],
 }
 
 /// A fast-path point after its setup. Its existence certifies [`window_taps`]'s contract for
@@ -109,6 +111,12 @@ where
             negative: [signs[0] < 0.0, signs[1] < 0.0, signs[2] < 0.0],
             stride: [2, 2 * row, 2 * row * g[1]],
             fits_i32: 2 * spectrum.data().len() + 64 < i32::MAX as usize,
+            keep: [0, 1, 2].map(|d| {
+                let w = axes[d].width() as i32;
+                [0, 1].map(|h| {
+                    i32x8::new([0, 1, 2, 3, 4, 5, 6, 7].map(|t| if 8 * h + t < w { -1 } else { 0 }))
+                })
+            }),
         }
     }
 
@@ -133,9 +141,7 @@ where
             let j = i32x8::splat(start as i32 + 8 * h as i32) + lanes;
             let off = (j & i32x8::splat(m - 1)) * i32x8::splat(self.stride[d] as i32);
             let q = (j + i32x8::splat(m / 2)) >> self.log2[d];
-            let valid = (8 * h + 8).min(w) - 8 * h;
-            let keep =
-                i32x8::new([0, 1, 2, 3, 4, 5, 6, 7].map(|t| if t < valid as i32 { -1 } else { 0 }));
+            let keep = self.keep[d][h.min(1)];
             let sign = ((q & odd) << 31u32) & keep;
             neg |= sign.to_bitmask() << (8 * h);
             max = max.max((off & keep).reduce_max());

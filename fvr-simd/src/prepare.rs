@@ -74,6 +74,11 @@ impl SpectrumBuf {
     pub fn background(&self) -> f32 {
         self.background
     }
+
+    /// The storage and the background, for callers that keep spectra as plain vectors.
+    pub fn into_parts(self) -> (Vec<Complex32>, f32) {
+        (self.data, self.background)
+    }
 }
 
 /// Prepares the spectrum of `volume` (x fastest) for `plan` on `threads` threads (0: one per

@@ -316,6 +316,42 @@ impl<'a> Renderer<'a> {
         )
     }
 
+    /// The slice values of channel 0 at the points `(a, ib)` (column `a < Lu/2`, row `ib` in
+    /// FFT order, not the Nyquist row) for `frame`, with the half-pixel phase and the
+    /// normalisation divided out again: `Q(k)` (times the shading multiplier) at
+    /// `k = camera.frequency(a, row_frequency(ib))`. For accuracy checks of the slice stage.
+    #[doc(hidden)]
+    pub fn bench_slice_points(
+        &mut self,
+        frame: &Frame,
+        points: &[(usize, usize)],
+    ) -> Result<Vec<Complex32>, Error> {
+        self.bench_slice_frame(frame)?;
+        let plan = self.spectra[0].plan();
+        let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
+        let lv = camera.lv;
+        let mut out = Vec::with_capacity(points.len());
+        for &(a, ib) in points {
+            let bad = Error::InvalidRows {
+                start: ib,
+                end: ib + 1,
+                height: lv,
+            };
+            if a >= camera.lu / 2 || ib >= lv || ib == lv / 2 {
+                return Err(bad);
+            }
+            let lock = self
+                .blocks
+                .iter()
+                .find(|b| read(b).cols.contains(&a))
+                .ok_or(bad)?;
+            let b = read(lock);
+            let row: &[Complex32] = bytemuck::cast_slice(&b.data[ib * b.v..][..b.v]);
+            out.push(row[a - b.cols.start] / (self.pu[a] * self.pv[ib]));
+        }
+        Ok(out)
+    }
+
     /// Seconds each thread worked in the last view's two phases (`[phase 1, phase 2]` per
     /// thread): on a shared machine, the largest share per phase plus the fork/join cost is
     /// what an uncontended run would take.

@@ -314,6 +314,7 @@ fn render_group(
         volumes,
         Background::BorderMedian,
         crate::progress::Progress::new(false),
+        &crate::cli::PlannedOpts::core(),
     )?;
     let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1).collect();
     let spectra = pipeline::spectra(&plan, &prepared)?;
@@ -354,9 +355,11 @@ fn render_group(
         for _ in 0..spectra.len() {
             images.push(buffer(n_px, 0.0f32, "image")?);
         }
-        let mut ws = buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?;
-        let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut ws)?;
-        drop(ws);
+        let mut engine = pipeline::Engine::Core {
+            workspace: buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?,
+        };
+        let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut engine)?;
+        drop(engine);
         let (nch, fourier) = output::compose(channels.as_ref(), &images, n_px)?;
         let fourier_seconds = t.elapsed().as_secs_f64();
         bar.inc();

@@ -1,5 +1,6 @@
 //! One module per subcommand; each only parses, loads, calls fvr-core, writes and reports.
 
+mod bench;
 mod demo;
 mod info;
 mod render;
@@ -33,7 +34,7 @@ pub fn dispatch(cli: &Cli) -> Result<(), Failure> {
         Command::Info(c) => info::run(c, g),
         Command::Turntable(c) => turntable::run(c, g),
         Command::Demo(c) => demo::run(c, g),
-        Command::Bench(_) => Err(Failure::usage("fvr bench is not implemented yet")),
+        Command::Bench(c) => bench::run(c, g),
     }
 }
 

@@ -10,11 +10,10 @@ use crate::look;
 use crate::output::{self, Kind};
 use crate::pipeline;
 use crate::report::{
-    ColourReport, CueReport, InputReport, MemoryReport, OutputReport, PlanReport, RenderReport,
-    Report, Times, ViewReport,
+    ColourReport, CueReport, EngineReport, InputReport, MemoryReport, OutputReport, PlanReport,
+    RenderReport, Report, Times, ViewReport,
 };
 use fvr_core::{Frame, ImageSize};
-use num_complex::Complex32;
 use std::time::Instant;
 
 pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
@@ -76,7 +75,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     let channels = emission.channels;
     // The volumes move into prepare, which frees each once its spectrum exists.
     let volumes = std::mem::take(&mut emission.volumes);
-    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress())?;
+    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &cmd.opts.planned)?;
     times.prepare = Some(t.elapsed().as_secs_f64());
     let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1).collect();
     let spectra = pipeline::spectra(&plan, &prepared)?;
@@ -87,7 +86,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     for _ in 0..spectra.len() {
         images.push(buffer(memory.image, 0.0f32, "image")?);
     }
-    let mut workspace = buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?;
+    let mut engine = pipeline::Engine::new(&cmd.opts.planned, &spectra, memory.workspace)?;
     let frame = Frame {
         view,
         size,
@@ -95,10 +94,10 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
         light: look.light,
     };
     let stage = g.progress().spinner("rendering");
-    let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut workspace)?;
+    let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut engine)?;
     stage.finish();
     times.slice_image = Some(t.elapsed().as_secs_f64());
-    drop(workspace);
+    drop(engine);
     let cue = CueReport::new(&look, &plan, &fr)?;
     let camera = fr.camera;
     let mut notes: Vec<String> = resolved.note.into_iter().collect();
@@ -172,6 +171,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
             image_min: lo,
             image_max: hi,
         },
+        engine: EngineReport::new(&cmd.opts.planned),
         times,
         notes,
     };

@@ -16,10 +16,10 @@ use crate::look;
 use crate::output::{self, Written};
 use crate::pipeline;
 use crate::report::{
-    ColourReport, CueReport, InputReport, MemoryReport, PlanReport, Report, Times, TurntableReport,
+    ColourReport, CueReport, EngineReport, InputReport, MemoryReport, PlanReport, Report, Times,
+    TurntableReport,
 };
 use fvr_core::{Frame, ImageSize, Memory};
-use num_complex::Complex32;
 use std::path::Path;
 use std::time::Instant;
 
@@ -105,13 +105,13 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     let t = Instant::now();
     let bg = pipeline::background(cmd.opts.background);
     let volumes = std::mem::take(&mut emission.volumes);
-    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress())?;
+    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &cmd.opts.planned)?;
     times.prepare = Some(t.elapsed().as_secs_f64());
     let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1).collect();
     let spectra = pipeline::spectra(&plan, &prepared)?;
 
     let t = Instant::now();
-    let mut workspace = buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?;
+    let mut engine = pipeline::Engine::new(&cmd.opts.planned, &spectra, memory.workspace)?;
     let n_px = size.width * size.height;
     let mut frames: Vec<Vec<f32>> = Vec::with_capacity(orbit.views.len());
     let mut images = Vec::with_capacity(spectra.len());
@@ -130,7 +130,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
             cue: look.cue,
             light: look.light,
         };
-        let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut workspace)?;
+        let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut engine)?;
         let this = CueReport::new(&look, &plan, &fr)?;
         cue = Some(match cue {
             None => this,
@@ -144,7 +144,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     bar.finish();
     drop(images);
     times.slice_image = Some(t.elapsed().as_secs_f64());
-    drop(workspace);
+    drop(engine);
 
     let (window, window_from) = match cmd.opts.window {
         Some(w) => (w, "--window"),
@@ -192,6 +192,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
             bits
         },
         outputs,
+        engine: EngineReport::new(&cmd.opts.planned),
         times,
         notes: Vec::new(),
     }

@@ -1,0 +1,1025 @@
+//! `fvr bench`: per-view time and accuracy of the renderer, as the peer benchmark measures them.
+//!
+//! One configuration = (N, tolerance, backend, threads). For each: plan, prepare (timed
+//! `--prepare-reps` times, median), then K Fibonacci views (the peer script's formula)
+//! rendered one render call each after an untimed warm-up (`ms_per_view` is the median over
+//! the views of slice + inverse 2D FFT + crop), and the error of view 0:
+//!
+//! - `error`: relative L2 of view 0's slice values at random points of the half plane
+//!   (Hermitian weights, not on the Nyquist row or column) against a float64 brute-force DTFT
+//!   of the exact model `sum_x (q_x - c) w(V.x) exp(-2 pi i k.x)` (times the shading
+//!   multiplier with a light): by Parseval that estimates the image's error. The reference
+//!   depends only on the volume, the cue and view 0, so it is computed once per N.
+//! - `error_closed_form` (phantom, plain and exp cues, no light): the image against the blobs'
+//!   closed form.
+//!
+//! Sweeps multiply the configurations; `--svg` draws ms per view against error.
+
+use super::Global;
+use crate::cli::{Backend, BenchCmd, Phantom};
+use crate::failure::Failure;
+use crate::look::{self, Look};
+use crate::pipeline::{self, Source};
+use crate::report::{num, Report};
+use fvr_core::phantom::closed_form_image;
+use fvr_core::{Camera, DepthCue, Frame, ImageSize, Plan, Spectrum, View};
+use num_complex::{Complex32, Complex64};
+use serde::Serialize;
+use std::time::Instant;
+
+/// One configuration's measurements.
+#[derive(Serialize, Debug, Clone)]
+pub struct BenchResult {
+    pub n: usize,
+    pub dims: [usize; 3],
+    pub tolerance: f64,
+    pub backend: Backend,
+    pub threads: usize,
+    pub kernel: &'static str,
+    /// Taps per axis of the plan's kernel.
+    pub kernel_width: usize,
+    /// Taps per axis of view 0's interpolation (wider for a cued view).
+    pub view_kernel_width: usize,
+    pub sigma: f64,
+    pub grid: [usize; 3],
+    pub slice_grid: [usize; 2],
+    pub image_size: [usize; 2],
+    pub estimate: f64,
+    pub prepare_ms: f64,
+    pub prepare_ms_all: Vec<f64>,
+    /// Median over the views.
+    pub ms_per_view: f64,
+    pub ms_per_view_min: f64,
+    pub ms_per_view_mean: f64,
+    /// Relative L2 error of view 0's slice values against the brute-force DTFT (null where
+    /// the backend's slice values are not available: the core backend's jet cues).
+    pub error: Option<f64>,
+    pub error_closed_form: Option<f64>,
+    pub reference_points: usize,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct Growth {
+    pub tolerance: f64,
+    pub backend: Backend,
+    pub threads: usize,
+    pub ns: Vec<usize>,
+    pub ms_per_view: Vec<f64>,
+    /// p in ms ~ N^p, least squares on the logs.
+    pub exponent: f64,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct Machine {
+    pub cpu: String,
+    pub cores: usize,
+    pub simd: Vec<&'static str>,
+    pub target_features: Vec<&'static str>,
+    pub unix_time: u64,
+    pub date: String,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct BenchReport {
+    pub command: &'static str,
+    pub source: String,
+    pub cue: &'static str,
+    pub cue_weight: String,
+    pub light: bool,
+    pub views: usize,
+    /// The first configuration's figures, repeated at the top level.
+    pub prepare_ms: f64,
+    pub ms_per_view: f64,
+    pub error: Option<f64>,
+    pub error_closed_form: Option<f64>,
+    pub kernel_width: usize,
+    pub sigma: f64,
+    pub backend: Backend,
+    pub threads: usize,
+    pub tolerance: f64,
+    pub machine: Machine,
+    pub results: Vec<BenchResult>,
+    pub growth: Vec<Growth>,
+    pub svg: Option<String>,
+    pub notes: Vec<String>,
+}
+
+/// The peer benchmark's views: `z = 1 - (2i+1)/K`, `phi = i pi (3 - sqrt 5)`.
+pub fn fibonacci_views(k: usize) -> Vec<View> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..k)
+        .map(|i| {
+            let z = 1.0 - (2 * i + 1) as f64 / k as f64;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let phi = i as f64 * golden;
+            let d = [r * phi.cos(), r * phi.sin(), z];
+            let up = if d[1].abs() > 0.99 {
+                [0.0, 0.0, 1.0]
+            } else {
+                [0.0, 1.0, 0.0]
+            };
+            View { direction: d, up }
+        })
+        .collect()
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    s[s.len() / 2]
+}
+
+pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
+    pipeline::check_input(&cmd.input)?;
+    if cmd.input.scene.is_some() || cmd.opts.look.tf.is_some() {
+        return Err(Failure::usage(
+            "fvr bench times grey renders of a volume or the phantom; --scene and --tf are \
+             not benchmarked",
+        ));
+    }
+    if !(1..=4096).contains(&cmd.views) {
+        return Err(Failure::usage(format!(
+            "--views {}: give 1 to 4096 views",
+            cmd.views
+        )));
+    }
+    if cmd.prepare_reps == 0 {
+        return Err(Failure::usage("--prepare-reps 0: give at least 1"));
+    }
+    let look = look::resolve(&cmd.opts.look)?;
+    if look.normalise.is_some() {
+        return Err(Failure::usage(
+            "--normalise is a display choice; fvr bench measures the model itself",
+        ));
+    }
+    let tolerances = if cmd.sweep_tolerance.is_empty() {
+        vec![cmd.opts.tolerance]
+    } else {
+        cmd.sweep_tolerance.clone()
+    };
+    for &t in &tolerances {
+        if !(t.is_finite() && t > 0.0 && t < 1.0) {
+            return Err(Failure::usage(format!(
+                "tolerance {t}: every tolerance must be in (0, 1)"
+            )));
+        }
+    }
+    let backends = if cmd.sweep_backend.is_empty() {
+        vec![cmd.opts.planned.backend]
+    } else {
+        cmd.sweep_backend.clone()
+    };
+    let thread_opts: Vec<Option<usize>> = if cmd.sweep_threads.is_empty() {
+        vec![cmd.opts.planned.threads]
+    } else {
+        cmd.sweep_threads.iter().map(|&t| Some(t)).collect()
+    };
+    // Every (backend, threads) pair, the core backend once on one thread.
+    let mut engines: Vec<(Backend, usize)> = Vec::new();
+    for &b in &backends {
+        for &t in &thread_opts {
+            if b == Backend::Simd {
+                crate::cli::check_threads(b, t).map_err(Failure::usage)?;
+            }
+            let e = (b, crate::cli::thread_count(b, t));
+            if !engines.contains(&e) {
+                engines.push(e);
+            }
+        }
+    }
+    let mut base_opts = cmd.opts.planned.clone();
+    base_opts.backend = Backend::Simd;
+    base_opts.threads = None;
+    base_opts.refuse_unimplemented().map_err(Failure::usage)?;
+    if !cmd.sweep_n.is_empty() && cmd.input.phantom.is_none() {
+        return Err(Failure::usage(
+            "--sweep-n resizes the phantom: give --phantom blobs (not a file)",
+        ));
+    }
+    let ns: Vec<Option<usize>> = if cmd.sweep_n.is_empty() {
+        vec![None]
+    } else {
+        cmd.sweep_n.iter().map(|&n| Some(n)).collect()
+    };
+    for n in ns.iter().flatten() {
+        if !(2..=1024).contains(n) {
+            return Err(Failure::usage(format!(
+                "--sweep-n {n}: N must be from 2 to 1024"
+            )));
+        }
+    }
+    if let Some(p) = &cmd.svg {
+        crate::output::check_file("--svg", p)?;
+    }
+    let size_arg = super::check_size(cmd.opts.size)?;
+
+    let mut results = Vec::new();
+    let mut notes = Vec::new();
+    let mut source_name = String::new();
+    for n in &ns {
+        let mut input = cmd.input.clone();
+        if let Some(n) = n {
+            input.phantom = Some(Phantom::Blobs(*n));
+        }
+        let src = pipeline::load(&input, crate::progress::Progress::new(false))?;
+        source_name = src.name.clone();
+        let side = src.dims.iter().copied().max().unwrap_or(1);
+        let size = match size_arg {
+            Some([w, h]) => ImageSize {
+                width: w,
+                height: h,
+            },
+            None => ImageSize {
+                width: side,
+                height: side,
+            },
+        };
+        let views = fibonacci_views(cmd.views);
+        let frames: Vec<Frame> = views
+            .iter()
+            .map(|&view| Frame {
+                view,
+                size,
+                cue: look.cue,
+                light: look.light,
+            })
+            .collect();
+        let reference = Reference::new(&src, &cmd.opts, &look, &frames[0], cmd.reference_points)?;
+        for &eps in &tolerances {
+            let mut opts = cmd.opts.clone();
+            opts.tolerance = eps;
+            opts.planned = base_opts.clone();
+            let req = pipeline::plan_request(&opts, &look)?;
+            let plan = pipeline::plan(src.dims, &req)?;
+            for &(backend, threads) in &engines {
+                let mut planned = base_opts.clone();
+                planned.backend = backend;
+                planned.threads = Some(threads);
+                let r = measure(
+                    &src, &plan, &planned, &frames, &look, &reference, cmd, n, &mut notes,
+                )?;
+                if !g.quiet && !g.json {
+                    eprintln!(
+                        "fvr bench: N {} eps {:e} {} x{}: {:.3} ms/view, error {}",
+                        r.n,
+                        eps,
+                        backend.name(),
+                        threads,
+                        r.ms_per_view,
+                        r.error.map_or("n/a".into(), |e| format!("{e:.2e}"))
+                    );
+                }
+                results.push(r);
+            }
+        }
+    }
+    let growth = growth(&results);
+    let svg = match &cmd.svg {
+        Some(p) => {
+            let text = svg_plot(&results, &source_name, look.name());
+            std::fs::write(p, text).map_err(|e| {
+                Failure::internal(format!("--svg {}: cannot write: {e}", p.display()))
+            })?;
+            Some(p.display().to_string())
+        }
+        None => None,
+    };
+    let first = results[0].clone();
+    let report = BenchReport {
+        command: "bench",
+        source: source_name,
+        cue: look.name(),
+        cue_weight: look.weight_text(),
+        light: look.light.is_some(),
+        views: cmd.views,
+        prepare_ms: first.prepare_ms,
+        ms_per_view: first.ms_per_view,
+        error: first.error,
+        error_closed_form: first.error_closed_form,
+        kernel_width: first.kernel_width,
+        sigma: first.sigma,
+        backend: first.backend,
+        threads: first.threads,
+        tolerance: first.tolerance,
+        machine: machine(),
+        results,
+        growth,
+        svg,
+        notes,
+    };
+    if g.json {
+        report.emit(true, g.quiet);
+    } else {
+        report.answer(false);
+    }
+    Ok(())
+}
+
+/// Plans, prepares and renders one configuration.
+#[allow(clippy::too_many_arguments)]
+fn measure(
+    src: &Source,
+    plan: &Plan,
+    planned: &crate::cli::PlannedOpts,
+    frames: &[Frame],
+    look: &Look,
+    reference: &Reference,
+    cmd: &BenchCmd,
+    n: &Option<usize>,
+    notes: &mut Vec<String>,
+) -> Result<BenchResult, Failure> {
+    let bg = pipeline::background(cmd.opts.background);
+    // Prepare into storage allocated once (as FFTW's output array is): the first call faults
+    // the pages in, the median of the repetitions is the steady state.
+    let mut prepare_ms = Vec::new();
+    let fail = |e| Failure::core("prepare", e);
+    let prepared: (Vec<Complex32>, f32) = match planned.backend {
+        Backend::Simd => {
+            let mut buf = fvr_simd::SpectrumBuf::new(plan);
+            for _ in 0..cmd.prepare_reps {
+                let t = Instant::now();
+                fvr_simd::prepare_into(plan, &src.data, bg, planned.thread_count(), &mut buf)
+                    .map_err(fail)?;
+                prepare_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            buf.into_parts()
+        }
+        Backend::Core => {
+            let zero = Complex32::new(0.0, 0.0);
+            let mut spec = crate::failure::buffer(plan.spectrum_len(), zero, "spectrum")?;
+            let mut scratch =
+                crate::failure::buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
+            let mut c = 0.0;
+            for _ in 0..cmd.prepare_reps {
+                let t = Instant::now();
+                c = fvr_core::prepare(plan, &src.data, bg, &mut spec, &mut scratch)
+                    .map_err(fail)?
+                    .background();
+                prepare_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            (spec, c)
+        }
+    };
+    let prepared = vec![prepared];
+    let spectra = pipeline::spectra(plan, &prepared)?;
+    let size = frames[0].size;
+    let mut workspace = 0;
+    for f in frames {
+        let m = plan
+            .memory_for_view(&f.view, size)
+            .map_err(|e| Failure::core("bench view", e))?;
+        workspace = workspace.max(m.workspace);
+    }
+    let mut engine = pipeline::Engine::new(planned, &spectra, workspace)?;
+    let mut images = vec![vec![0.0f32; size.width * size.height]];
+    // Warm-up (plans the FFTs, faults the pages in), view 0's image kept for the error.
+    let fr = pipeline::render_frame(&spectra, &frames[0], look, &mut images, &mut engine)?;
+    let image0 = images[0].clone();
+    let mut ms = Vec::with_capacity(frames.len());
+    for f in frames {
+        let t = Instant::now();
+        pipeline::render_frame(&spectra, f, look, &mut images, &mut engine)?;
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    // Slice values of view 0 at the reference points.
+    let values = match &mut engine {
+        pipeline::Engine::Simd(r) => Some(
+            r.bench_slice_points(&frames[0], &reference.points)
+                .map_err(|e| Failure::core("bench slice", e))?,
+        ),
+        pipeline::Engine::Core { .. } => core_slice_points(&spectra[0], &frames[0], reference)?,
+    };
+    if values.is_none() && !notes.iter().any(|s| s.contains("core backend")) {
+        notes.push(format!(
+            "the core backend's slice values are not available for --cue {} (error is null)",
+            look.name()
+        ));
+    }
+    let error = values.map(|v| reference.error(&v));
+    let error_closed_form = match (&src.blobs, look.cue, look.light) {
+        (Some(blobs), DepthCue::None | DepthCue::Exponential { .. }, None) => {
+            let mut want = vec![0.0f32; size.width * size.height];
+            closed_form_image(blobs, &fr.camera, look.cue.extinction(), &mut want)
+                .map_err(|e| Failure::core("closed form", e))?;
+            let num: f64 = image0
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (*a as f64 - *b as f64).powi(2))
+                .sum();
+            let den: f64 = want.iter().map(|b| (*b as f64).powi(2)).sum();
+            Some((num / den).sqrt())
+        }
+        _ => None,
+    };
+    let k = plan.kernel();
+    Ok(BenchResult {
+        n: n.unwrap_or_else(|| src.dims.iter().copied().max().unwrap_or(0)),
+        dims: src.dims,
+        tolerance: plan.tolerance(),
+        backend: planned.backend,
+        threads: planned.thread_count(),
+        kernel: k.family.name(),
+        kernel_width: k.width,
+        view_kernel_width: fr.kernel_width,
+        sigma: plan.sigma(),
+        grid: plan.grid(),
+        slice_grid: [fr.camera.lu, fr.camera.lv],
+        image_size: [size.width, size.height],
+        estimate: fr.estimate,
+        prepare_ms: median(&prepare_ms),
+        prepare_ms_all: prepare_ms,
+        ms_per_view: median(&ms),
+        ms_per_view_min: ms.iter().copied().fold(f64::INFINITY, f64::min),
+        ms_per_view_mean: ms.iter().sum::<f64>() / ms.len() as f64,
+        error,
+        error_closed_form,
+        reference_points: reference.points.len(),
+    })
+}
+
+/// fvr-core's slice values at the reference points, for the cues whose kernels are public
+/// (plain and exp): `fvr_core::slice::extract` with the same kernels `render` uses.
+fn core_slice_points(
+    spectrum: &Spectrum,
+    frame: &Frame,
+    reference: &Reference,
+) -> Result<Option<Vec<Complex32>>, Failure> {
+    let plan = spectrum.plan();
+    let camera =
+        Camera::new(&frame.view, frame.size, plan.dims()).map_err(|e| Failure::core("view", e))?;
+    let light = match frame.light {
+        Some(l) => Some((l, l.unit().map_err(|e| Failure::core("--light", e))?)),
+        None => None,
+    };
+    let cols = camera.lu / 2 + 1;
+    let mut slice =
+        vec![Complex32::new(0.0, 0.0); fvr_core::slice::slice_len(camera.lu, camera.lv)];
+    let fail = |e| Failure::core("bench slice", e);
+    let r = match frame.cue {
+        DepthCue::None => 0.0,
+        DepthCue::Exponential { extinction } => extinction,
+        _ => return Ok(None),
+    };
+    let shade = light.map(|(l, unit)| fvr_simd::slice::Shading::new(&l, unit, camera.dir, r));
+    let finish = |v: &Complex32, k: [f64; 3]| match &shade {
+        Some(s) => *v * s.at(k),
+        None => *v,
+    };
+    if r == 0.0 {
+        fvr_core::slice::extract(spectrum, &camera, plan.axis_tables(), finish, &mut slice)
+            .map_err(fail)?;
+    } else {
+        if r > plan.max_extinction() {
+            return Ok(None);
+        }
+        let fit = (plan.tolerance() * 0.02).max(2e-8);
+        let t = [0, 1, 2].map(|d| plan.exponential_table(d, r * camera.dir[d], fit));
+        let t = [
+            t[0].map_err(fail)?,
+            t[1].map_err(fail)?,
+            t[2].map_err(fail)?,
+        ];
+        fvr_core::slice::extract(spectrum, &camera, [&t[0], &t[1], &t[2]], finish, &mut slice)
+            .map_err(fail)?;
+    }
+    Ok(Some(
+        reference
+            .points
+            .iter()
+            .map(|&(a, ib)| slice[ib * cols + a])
+            .collect(),
+    ))
+}
+
+/// The brute-force float64 slice values of view 0 at random points.
+struct Reference {
+    points: Vec<(usize, usize)>,
+    /// Hermitian weight of each point (2 off the a = 0 column, 1 on it).
+    weights: Vec<f64>,
+    values: Vec<Complex64>,
+}
+
+impl Reference {
+    fn new(
+        src: &Source,
+        opts: &crate::cli::RenderOpts,
+        look: &Look,
+        frame: &Frame,
+        points: Option<usize>,
+    ) -> Result<Reference, Failure> {
+        let dims = src.dims;
+        let camera = Camera::new(&frame.view, frame.size, dims)
+            .map_err(|e| Failure::core("bench view", e))?;
+        let voxels: usize = dims.iter().product();
+        let count = points.unwrap_or_else(|| {
+            let scale = (128.0f64.powi(3) / voxels as f64).min(1.0);
+            ((4000.0 * scale) as usize).max(200)
+        });
+        // The background the renderer splits off (its box term is exact, not in the slice).
+        let c = match pipeline::background(opts.background) {
+            fvr_core::Background::Value(v) => v,
+            fvr_core::Background::BorderMedian => pipeline::border_median(&src.data, dims),
+        } as f64;
+        let (lu, lv) = (camera.lu, camera.lv);
+        let mut rng = 0x9E37_79B9_7F4A_7C15u64 ^ (lu * 31 + lv) as u64;
+        let mut next = move || {
+            rng = rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = rng;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        };
+        let mut pts = Vec::with_capacity(count);
+        while pts.len() < count {
+            let a = (next() % (lu / 2) as u64) as usize;
+            let ib = (next() % lv as u64) as usize;
+            if ib == lv / 2 {
+                continue;
+            }
+            pts.push((a, ib));
+        }
+        let weights = pts
+            .iter()
+            .map(|&(a, _)| if a == 0 { 1.0 } else { 2.0 })
+            .collect();
+        // q'(x) = (q - c) w(V.x), f64.
+        let [nx, ny, nz] = dims;
+        let world = |i: usize, n: usize| i as f64 - (n as f64 - 1.0) * 0.5;
+        let mut q = vec![0.0f64; voxels];
+        for iz in 0..nz {
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let i = (iz * ny + iy) * nx + ix;
+                    let t = world(ix, nx) * camera.dir[0]
+                        + world(iy, ny) * camera.dir[1]
+                        + world(iz, nz) * camera.dir[2];
+                    q[i] = (src.data[i] as f64 - c) * look.cue.weight(t);
+                }
+            }
+        }
+        let ks: Vec<[f64; 3]> = pts
+            .iter()
+            .map(|&(a, ib)| camera.frequency(a as i64, fvr_core::slice::row_frequency(ib, lv)))
+            .collect();
+        let mut values = dtft(&q, dims, &ks);
+        if let Some(l) = look.light {
+            let unit = l.unit().map_err(|e| Failure::core("--light", e))?;
+            let r = match look.cue {
+                DepthCue::Exponential { extinction } => extinction,
+                _ => 0.0,
+            };
+            let vl: f64 = (0..3).map(|d| camera.dir[d] * unit[d]).sum();
+            for (v, k) in values.iter_mut().zip(&ks) {
+                let kl: f64 = (0..3).map(|d| k[d] * unit[d]).sum();
+                *v *= Complex64::new(
+                    l.ambient + l.diffuse * r * vl,
+                    l.diffuse * 2.0 * std::f64::consts::PI * kl,
+                );
+            }
+            if !matches!(look.cue, DepthCue::None | DepthCue::Exponential { .. }) {
+                values.clear();
+            }
+        }
+        Ok(Reference {
+            points: pts,
+            weights,
+            values,
+        })
+    }
+
+    /// Relative L2 error of `got` (values at the points).
+    fn error(&self, got: &[Complex32]) -> f64 {
+        if self.values.len() != got.len() {
+            return f64::NAN;
+        }
+        let (mut num, mut den) = (0.0, 0.0);
+        for ((g, w), v) in got.iter().zip(&self.weights).zip(&self.values) {
+            let d = Complex64::new(g.re as f64, g.im as f64) - v;
+            num += w * d.norm_sqr();
+            den += w * v.norm_sqr();
+        }
+        (num / den).sqrt()
+    }
+}
+
+/// `sum_x q_x exp(-2 pi i k.x)` at centred positions for every k, separably (the x factor per
+/// point, then rows and planes), four points per pass in `f64x4` lanes, on two threads.
+fn dtft(q: &[f64], dims: [usize; 3], ks: &[[f64; 3]]) -> Vec<Complex64> {
+    use wide::f64x4;
+    let [nx, ny, nz] = dims;
+    let world = |i: usize, n: usize| i as f64 - (n as f64 - 1.0) * 0.5;
+    let tau = 2.0 * std::f64::consts::PI;
+    let group = |pts: &[[f64; 3]]| -> [Complex64; 4] {
+        let lane = |d: usize, i: usize, n: usize, sin: bool| -> f64x4 {
+            f64x4::new(core::array::from_fn(|p| {
+                let k = pts.get(p).map_or(0.0, |k| k[d]);
+                let (s, c) = (-tau * k * world(i, n)).sin_cos();
+                if sin {
+                    s
+                } else {
+                    c
+                }
+            }))
+        };
+        let ex: Vec<(f64x4, f64x4)> = (0..nx)
+            .map(|i| (lane(0, i, nx, false), lane(0, i, nx, true)))
+            .collect();
+        let ey: Vec<(f64x4, f64x4)> = (0..ny)
+            .map(|i| (lane(1, i, ny, false), lane(1, i, ny, true)))
+            .collect();
+        let ez: Vec<(f64x4, f64x4)> = (0..nz)
+            .map(|i| (lane(2, i, nz, false), lane(2, i, nz, true)))
+            .collect();
+        let (mut tr, mut ti) = (f64x4::ZERO, f64x4::ZERO);
+        for iz in 0..nz {
+            let (mut pr, mut pi) = (f64x4::ZERO, f64x4::ZERO);
+            for iy in 0..ny {
+                let row = &q[(iz * ny + iy) * nx..][..nx];
+                let (mut rr, mut ri) = (f64x4::ZERO, f64x4::ZERO);
+                for (v, e) in row.iter().zip(&ex) {
+                    let v = f64x4::splat(*v);
+                    rr = v.mul_add(e.0, rr);
+                    ri = v.mul_add(e.1, ri);
+                }
+                let (cy, sy) = ey[iy];
+                pr += rr * cy - ri * sy;
+                pi += rr * sy + ri * cy;
+            }
+            let (cz, sz) = ez[iz];
+            tr += pr * cz - pi * sz;
+            ti += pr * sz + pi * cz;
+        }
+        let (r, i) = (tr.to_array(), ti.to_array());
+        core::array::from_fn(|p| Complex64::new(r[p], i[p]))
+    };
+    let chunks: Vec<&[[f64; 3]]> = ks.chunks(4).collect();
+    let mut out = vec![[Complex64::new(0.0, 0.0); 4]; chunks.len()];
+    let half = chunks.len().div_ceil(2);
+    let (a, b) = out.split_at_mut(half.min(chunks.len()));
+    std::thread::scope(|s| {
+        let (ca, cb) = chunks.split_at(half.min(chunks.len()));
+        s.spawn(move || {
+            for (o, c) in b.iter_mut().zip(cb) {
+                *o = group(c);
+            }
+        });
+        for (o, c) in a.iter_mut().zip(ca) {
+            *o = group(c);
+        }
+    });
+    out.into_iter().flatten().take(ks.len()).collect()
+}
+
+/// Per (tolerance, backend, threads) over the swept N: the least-squares slope of log ms
+/// against log N.
+fn growth(results: &[BenchResult]) -> Vec<Growth> {
+    let mut out: Vec<Growth> = Vec::new();
+    for r in results {
+        match out.iter_mut().find(|g| {
+            g.tolerance == r.tolerance && g.backend == r.backend && g.threads == r.threads
+        }) {
+            Some(g) => {
+                if !g.ns.contains(&r.n) {
+                    g.ns.push(r.n);
+                    g.ms_per_view.push(r.ms_per_view);
+                }
+            }
+            None => out.push(Growth {
+                tolerance: r.tolerance,
+                backend: r.backend,
+                threads: r.threads,
+                ns: vec![r.n],
+                ms_per_view: vec![r.ms_per_view],
+                exponent: f64::NAN,
+            }),
+        }
+    }
+    out.retain(|g| g.ns.len() >= 2);
+    for g in &mut out {
+        let xs: Vec<f64> = g.ns.iter().map(|&n| (n as f64).ln()).collect();
+        let ys: Vec<f64> = g.ms_per_view.iter().map(|&m| m.ln()).collect();
+        let k = xs.len() as f64;
+        let (mx, my) = (xs.iter().sum::<f64>() / k, ys.iter().sum::<f64>() / k);
+        let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+        let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
+        g.exponent = sxy / sxx;
+    }
+    out
+}
+
+fn machine() -> Machine {
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let cpu = info
+        .lines()
+        .find_map(|l| {
+            l.strip_prefix("model name")
+                .map(|r| r.trim_start_matches([' ', '\t', ':']).to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let flags = info
+        .lines()
+        .find_map(|l| l.strip_prefix("flags"))
+        .unwrap_or("");
+    let has = |f: &str| flags.split_whitespace().any(|x| x == f);
+    let simd = ["sse4_2", "avx", "avx2", "fma", "avx512f"]
+        .into_iter()
+        .filter(|f| has(f))
+        .collect();
+    let mut target_features = Vec::new();
+    if cfg!(target_feature = "avx2") {
+        target_features.push("avx2");
+    }
+    if cfg!(target_feature = "fma") {
+        target_features.push("fma");
+    }
+    if cfg!(target_feature = "avx512f") {
+        target_features.push("avx512f");
+    }
+    let unix_time = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    Machine {
+        cpu,
+        cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        simd,
+        target_features,
+        unix_time,
+        date: civil_date(unix_time),
+    }
+}
+
+/// `YYYY-MM-DDTHH:MM:SSZ` of a Unix time (the civil-from-days algorithm).
+fn civil_date(t: u64) -> String {
+    let days = (t / 86400) as i64;
+    let secs = t % 86400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        secs / 60 % 60,
+        secs % 60
+    )
+}
+
+/// The speed-error plot: log error (x) against log ms per view (y), one polyline per
+/// (N, backend, threads), points labelled with their tolerance.
+fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
+    let (w, h) = (720.0, 480.0);
+    let (left, right, top, bottom) = (80.0, 200.0, 40.0, 60.0);
+    let pts: Vec<(f64, f64)> = results
+        .iter()
+        .filter_map(|r| r.error.or(r.error_closed_form).map(|e| (e, r.ms_per_view)))
+        .filter(|(e, m)| *e > 0.0 && *m > 0.0)
+        .collect();
+    let mut out = String::new();
+    out.push_str(&format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" \
+         viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"12\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    ));
+    let esc = |s: &str| {
+        s.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    out.push_str(&format!(
+        "<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">fvr bench: {} (cue {}) \
+         - ms per view against error</text>\n",
+        (left + w - right) / 2.0,
+        esc(source),
+        esc(cue)
+    ));
+    if pts.is_empty() {
+        out.push_str("<text x=\"100\" y=\"100\">no measured errors to plot</text>\n</svg>\n");
+        return out;
+    }
+    let decade = |v: f64, up: bool| {
+        let l = v.log10();
+        if up {
+            l.ceil()
+        } else {
+            l.floor()
+        }
+    };
+    let (mut ex0, mut ex1) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut my0, mut my1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &(e, m) in &pts {
+        ex0 = ex0.min(decade(e, false));
+        ex1 = ex1.max(decade(e, true));
+        my0 = my0.min(decade(m, false));
+        my1 = my1.max(decade(m, true));
+    }
+    if ex1 <= ex0 {
+        ex1 = ex0 + 1.0;
+    }
+    if my1 <= my0 {
+        my1 = my0 + 1.0;
+    }
+    let (pw, ph) = (w - left - right, h - top - bottom);
+    let px = |e: f64| left + (e.log10() - ex0) / (ex1 - ex0) * pw;
+    let py = |m: f64| top + ph - (m.log10() - my0) / (my1 - my0) * ph;
+    out.push_str(&format!(
+        "<rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" \
+         stroke=\"black\"/>\n"
+    ));
+    let mut d = ex0;
+    while d <= ex1 + 1e-9 {
+        let x = left + (d - ex0) / (ex1 - ex0) * pw;
+        out.push_str(&format!(
+            "<line x1=\"{x:.1}\" y1=\"{top}\" x2=\"{x:.1}\" y2=\"{}\" stroke=\"#ddd\"/>\n\
+             <text x=\"{x:.1}\" y=\"{}\" text-anchor=\"middle\">1e{d}</text>\n",
+            top + ph,
+            top + ph + 16.0
+        ));
+        d += 1.0;
+    }
+    let mut d = my0;
+    while d <= my1 + 1e-9 {
+        let y = top + ph - (d - my0) / (my1 - my0) * ph;
+        let label = 10f64.powf(d);
+        out.push_str(&format!(
+            "<line x1=\"{left}\" y1=\"{y:.1}\" x2=\"{}\" y2=\"{y:.1}\" stroke=\"#ddd\"/>\n\
+             <text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>\n",
+            left + pw,
+            left - 6.0,
+            y + 4.0,
+            num(label)
+        ));
+        d += 1.0;
+    }
+    out.push_str(&format!(
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">relative L2 error of view 0</text>\n\
+         <text x=\"20\" y=\"{}\" text-anchor=\"middle\" transform=\"rotate(-90 20 {})\">ms \
+         per view (median)</text>\n",
+        left + pw / 2.0,
+        h - 16.0,
+        top + ph / 2.0,
+        top + ph / 2.0
+    ));
+    let colours = [
+        "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
+    ];
+    let mut series: Vec<(usize, Backend, usize)> = Vec::new();
+    for r in results {
+        let key = (r.n, r.backend, r.threads);
+        if !series.contains(&key) {
+            series.push(key);
+        }
+    }
+    for (si, key) in series.iter().enumerate() {
+        let colour = colours[si % colours.len()];
+        let mut line: Vec<&BenchResult> = results
+            .iter()
+            .filter(|r| (r.n, r.backend, r.threads) == *key)
+            .filter(|r| r.error.or(r.error_closed_form).is_some_and(|e| e > 0.0))
+            .collect();
+        line.sort_by(|a, b| b.tolerance.total_cmp(&a.tolerance));
+        let coords: Vec<String> = line
+            .iter()
+            .map(|r| {
+                let e = r.error.or(r.error_closed_form).unwrap_or(1.0);
+                format!("{:.1},{:.1}", px(e), py(r.ms_per_view))
+            })
+            .collect();
+        out.push_str(&format!(
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"2\"/>\n",
+            coords.join(" ")
+        ));
+        for r in &line {
+            let e = r.error.or(r.error_closed_form).unwrap_or(1.0);
+            out.push_str(&format!(
+                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3.5\" fill=\"{colour}\"/>\n\
+                 <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">{:.0e}</text>\n",
+                px(e),
+                py(r.ms_per_view),
+                px(e) + 5.0,
+                py(r.ms_per_view) - 5.0,
+                r.tolerance
+            ));
+        }
+        let ly = top + 16.0 + 18.0 * si as f64;
+        out.push_str(&format!(
+            "<line x1=\"{}\" y1=\"{ly:.1}\" x2=\"{}\" y2=\"{ly:.1}\" stroke=\"{colour}\" \
+             stroke-width=\"2\"/>\n<text x=\"{}\" y=\"{:.1}\">N {} {} x{}</text>\n",
+            left + pw + 12.0,
+            left + pw + 36.0,
+            left + pw + 42.0,
+            ly + 4.0,
+            key.0,
+            key.1.name(),
+            key.2
+        ));
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
+impl Report for BenchReport {
+    fn text(&self) -> String {
+        let mut out = format!(
+            "fvr bench: {} ({} views, cue {}: {}{})\nmachine: {}, {} cores, {} ({})\n",
+            self.source,
+            self.views,
+            self.cue,
+            self.cue_weight,
+            if self.light { ", shaded" } else { "" },
+            self.machine.cpu,
+            self.machine.cores,
+            self.machine.simd.join(" "),
+            self.machine.date
+        );
+        out.push_str(&format!(
+            "{:>5} {:>8} {:>7} {:>3} {:>8} {:>7} {:>11} {:>10} {:>10} {:>10} {:>10}\n",
+            "N",
+            "eps",
+            "backend",
+            "thr",
+            "w (view)",
+            "sigma",
+            "prepare ms",
+            "ms/view",
+            "min ms",
+            "error",
+            "closed"
+        ));
+        for r in &self.results {
+            let e = |v: Option<f64>| v.map_or("n/a".into(), |x| format!("{x:.2e}"));
+            out.push_str(&format!(
+                "{:>5} {:>8} {:>7} {:>3} {:>8} {:>7.2} {:>11.2} {:>10.3} {:>10.3} {:>10} {:>10}\n",
+                r.n,
+                format!("{:.0e}", r.tolerance),
+                r.backend.name(),
+                r.threads,
+                format!("{} ({})", r.kernel_width, r.view_kernel_width),
+                r.sigma,
+                r.prepare_ms,
+                r.ms_per_view,
+                r.ms_per_view_min,
+                e(r.error),
+                e(r.error_closed_form)
+            ));
+        }
+        for g in &self.growth {
+            out.push_str(&format!(
+                "growth: eps {:.0e} {} x{}: ms/view ~ N^{:.2} over N = {:?}\n",
+                g.tolerance,
+                g.backend.name(),
+                g.threads,
+                g.exponent,
+                g.ns
+            ));
+        }
+        if let Some(s) = &self.svg {
+            out.push_str(&format!("wrote {s}\n"));
+        }
+        for n in &self.notes {
+            out.push_str(&format!("note: {n}\n"));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn views_and_dates() {
+        let v = fibonacci_views(64);
+        assert_eq!(v.len(), 64);
+        for x in &v {
+            let n: f64 = x.direction.iter().map(|a| a * a).sum();
+            assert!((n - 1.0).abs() < 1e-12);
+        }
+        assert!((v[0].direction[2] - (1.0 - 1.0 / 64.0)).abs() < 1e-15);
+        assert_eq!(civil_date(0), "1970-01-01T00:00:00Z");
+        assert_eq!(civil_date(1_765_584_000), "2025-12-13T00:00:00Z");
+        let q = vec![1.0, 2.0, 0.5, -1.0, 0.25, 3.0, 0.0, 1.5];
+        let ks = [[0.1, -0.2, 0.3], [0.0, 0.0, 0.0], [0.45, 0.2, -0.1]];
+        let got = dtft(&q, [2, 2, 2], &ks);
+        for (k, g) in ks.iter().zip(&got) {
+            let mut want = Complex64::new(0.0, 0.0);
+            for (i, &qi) in q.iter().enumerate() {
+                let x = [
+                    (i % 2) as f64 - 0.5,
+                    (i / 2 % 2) as f64 - 0.5,
+                    (i / 4) as f64 - 0.5,
+                ];
+                let ph = -2.0 * std::f64::consts::PI * (k[0] * x[0] + k[1] * x[1] + k[2] * x[2]);
+                want += Complex64::from_polar(qi, ph);
+            }
+            assert!((g - want).norm() < 1e-12, "{k:?}");
+        }
+    }
+}

@@ -1,0 +1,203 @@
+//! `fvr bench` and the engine options (`--backend`, `--threads`) through the real binary.
+
+mod common;
+
+use common::*;
+
+fn s(v: &[&str]) -> Vec<String> {
+    v.iter().map(|x| x.to_string()).collect()
+}
+
+#[test]
+fn bench_json_has_the_figures() {
+    let dir = scratch("bench");
+    let svg = dir.join("curve.svg");
+    let j = fvr_s(&s(&[
+        "bench",
+        "--phantom=blobs:24",
+        "--views=3",
+        "--tolerance=1e-3",
+        "--sweep-tolerance=1e-2,1e-3",
+        "--sweep-backend=core,simd",
+        "--sweep-threads=1,2",
+        "--reference-points=300",
+        "--prepare-reps=1",
+        &format!("--svg={}", svg.display()),
+        "--json",
+    ]))
+    .json();
+    for key in [
+        "prepare_ms",
+        "ms_per_view",
+        "error",
+        "error_closed_form",
+        "kernel_width",
+        "sigma",
+        "threads",
+        "backend",
+        "machine",
+        "results",
+    ] {
+        assert!(j.get(key).is_some(), "{key} missing: {j}");
+    }
+    assert!(j["machine"]["cores"].as_u64().unwrap() >= 1);
+    let results = j["results"].as_array().unwrap();
+    // Two tolerances x (core x1, simd x1, simd x2).
+    assert_eq!(results.len(), 6);
+    for r in results {
+        let eps = r["tolerance"].as_f64().unwrap();
+        let err = r["error"].as_f64().unwrap();
+        let closed = r["error_closed_form"].as_f64().unwrap();
+        assert!(err > 0.0 && err <= eps, "{r}");
+        assert!(closed <= eps, "{r}");
+        // The slice-point estimate tracks the image's closed-form error.
+        assert!(
+            err < 3.0 * closed + 1e-6 && closed < 3.0 * err + 1e-6,
+            "{r}"
+        );
+        assert!(r["ms_per_view"].as_f64().unwrap() > 0.0);
+        assert!(r["prepare_ms"].as_f64().unwrap() > 0.0);
+        assert_eq!(r["reference_points"].as_u64().unwrap(), 300);
+    }
+    // Both backends measure the same error (same kernels, f32 roundoff apart).
+    let e0 = results[0]["error"].as_f64().unwrap();
+    let e1 = results[1]["error"].as_f64().unwrap();
+    assert_eq!(results[0]["backend"], "core");
+    assert_eq!(results[1]["backend"], "simd");
+    assert!((e0 - e1).abs() < 0.05 * e0 + 1e-7, "{e0} vs {e1}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("polyline"));
+    assert_eq!(j["svg"].as_str().unwrap(), svg.display().to_string());
+}
+
+#[test]
+fn bench_sweeps_n_and_cues_and_prints_a_table() {
+    // A sweep over N fits the growth exponent; the exponential cue has both errors.
+    let j = fvr_s(&s(&[
+        "bench",
+        "--phantom=blobs",
+        "--views=2",
+        "--sweep-n=16,24",
+        "--tolerance=1e-4",
+        "--cue=exp",
+        "--extinction=0.05",
+        "--reference-points=200",
+        "--prepare-reps=1",
+        "--json",
+    ]))
+    .json();
+    assert_eq!(j["cue"], "exp");
+    let g = &j["growth"].as_array().unwrap()[0];
+    assert!(g["exponent"].as_f64().unwrap().is_finite());
+    for r in j["results"].as_array().unwrap() {
+        assert!(r["error"].as_f64().unwrap() <= 1e-4, "{r}");
+        assert!(r["error_closed_form"].as_f64().unwrap() <= 1e-4, "{r}");
+    }
+    // The jet cues: the simd backend measures them; without --json a table on stdout.
+    let r = fvr_s(&s(&[
+        "bench",
+        "--phantom=blobs:16",
+        "--views=2",
+        "--cue=taylor:3",
+        "--extinction=0.05",
+        "--reference-points=100",
+        "--prepare-reps=1",
+    ]));
+    let out = r.ok();
+    assert!(out.contains("ms/view") && out.contains("simd"), "{out}");
+    // Bad sweeps are one-line usage errors.
+    for (bad, why) in [
+        (vec!["--sweep-n=16"], "--phantom"),
+        (vec!["--views=0"], "--views"),
+        (vec!["--sweep-tolerance=2"], "tolerance"),
+    ] {
+        let mut a = s(&["bench", "--prepare-reps=1"]);
+        if why != "--phantom" {
+            a.push("--phantom=blobs:8".into());
+        } else {
+            a.push("--phantom=blobs:8".into());
+            a.retain(|x| !x.starts_with("--phantom"));
+            let dir = scratch("bench-bad");
+            let f = dir.join("v.npy");
+            std::fs::write(&f, npy("<f4", &[2, 2, 2], &[0u8; 32])).unwrap();
+            a.push(f.display().to_string());
+        }
+        a.extend(bad.iter().map(|x| x.to_string()));
+        let r = fvr_s(&a);
+        assert_eq!(r.code, 2, "{a:?}: {}", r.stderr);
+        assert!(r.stderr.contains(why), "{a:?}: {}", r.stderr);
+        assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+    }
+}
+
+#[test]
+fn both_backends_render_the_same_image() {
+    let dir = scratch("backends");
+    for (extra, eps) in [
+        (vec![], 1e-3),
+        (
+            vec!["--cue=exp", "--extinction=0.08", "--light=0.3,0.5,-1"],
+            1e-4,
+        ),
+        (vec!["--cue=linear", "--extinction=0.02"], 1e-4),
+        (vec!["--tf=examples/blobs.tf"], 1e-3),
+    ] {
+        let mut images = Vec::new();
+        for (backend, threads) in [("core", "1"), ("simd", "1"), ("simd", "2")] {
+            let out = dir.join(format!("{backend}{threads}.npy"));
+            let mut a = s(&[
+                "render",
+                "--phantom=blobs:20",
+                "--view=0.3,0.5,0.8",
+                &format!("--tolerance={eps}"),
+                &format!("--backend={backend}"),
+                &format!("--threads={threads}"),
+                "--json",
+                &format!("--out={}", out.display()),
+            ]);
+            a.extend(extra.iter().map(|x| {
+                x.replace(
+                    "examples/",
+                    &format!("{}/examples/", env!("CARGO_MANIFEST_DIR")),
+                )
+            }));
+            let j = fvr_s(&a).json();
+            assert_eq!(j["engine"]["backend"], backend);
+            assert_eq!(
+                j["engine"]["threads"].as_u64().unwrap().to_string(),
+                threads
+            );
+            let colour = extra.iter().any(|x| x.starts_with("--tf"));
+            images.push(if colour {
+                read_rgb(&out).2
+            } else {
+                read_image(&out).2
+            });
+        }
+        let d = rel_l2(&images[1], &images[0]);
+        assert!(d < 0.1 * eps, "{extra:?}: simd vs core {d:.2e}");
+        assert_eq!(images[1], images[2], "{extra:?}: 1 vs 2 threads");
+    }
+    // A turntable with both backends: the same frames.
+    let mut frames = Vec::new();
+    for backend in ["core", "simd"] {
+        let d = dir.join(format!("tt-{backend}"));
+        fvr_s(&s(&[
+            "turntable",
+            "--phantom=blobs:16",
+            "--frames=3",
+            "--window=0,30",
+            &format!("--backend={backend}"),
+            &format!("--out-dir={}", d.display()),
+            "-q",
+        ]))
+        .ok();
+        frames.push(read_png(&d.join("frame_000.png")).3);
+    }
+    let differ = frames[0]
+        .iter()
+        .zip(&frames[1])
+        .filter(|(a, b)| (**a as i32 - **b as i32).abs() > 1)
+        .count();
+    assert_eq!(differ, 0, "turntable frames differ between backends");
+}
