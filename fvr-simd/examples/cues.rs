@@ -66,6 +66,18 @@ fn main() {
             cue: DepthCue::Exponential { extinction: r },
             ..plain
         };
+        // CUES_ONLY=exp|plain|cued-plain: only that render, `reps` times (for `perf stat`).
+        if let Ok(only) = std::env::var("CUES_ONLY") {
+            let (r, f) = match only.as_str() {
+                "exp" => (&mut cued_r, &cued),
+                "cued-plain" => (&mut cued_r, &plain),
+                _ => (&mut plain_r, &plain),
+            };
+            for _ in 0..reps {
+                r.render_frame(f, &mut img).unwrap();
+            }
+            continue;
+        }
         let mut want = vec![0.0f32; n * n];
         closed_form_image(&blobs, &cam, r, &mut want).unwrap();
         let rep = cued_r.render_frame(&cued, &mut img).unwrap();

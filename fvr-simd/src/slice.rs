@@ -357,21 +357,42 @@ pub unsafe fn window_taps<W: Weight, V: Vector, const NV: usize>(
     ny: usize,
 ) -> [V; NV] {
     let mut acc = [V::zero(); NV];
-    for iz in 0..nz.min(MAX_WIDTH) {
+    let (ny, nz) = (ny.min(MAX_WIDTH), nz.min(MAX_WIDTH));
+    for iz in 0..nz {
         let zb = base + z_offset[iz] as usize;
-        let mut a = [V::zero(); NV];
-        let mut b = [V::zero(); NV];
-        for iy in 0..ny.min(MAX_WIDTH) {
-            let at = zb + y_offset[iy] as usize;
+        // Two sets of accumulators, even and odd y taps: the FMA latency (4 cycles) would
+        // otherwise bound each y step by one chain per accumulator.
+        let mut a = [[V::zero(); NV]; 2];
+        let mut b = [[V::zero(); NV]; 2];
+        let mut iy = 0;
+        while iy + 1 < ny {
+            let at0 = zb + y_offset[iy] as usize;
+            let at1 = zb + y_offset[iy + 1] as usize;
             for k in 0..NV {
                 // SAFETY: `at + V::FLOATS * (k + 1) <= base + max z offset + max y offset +
-                // V::FLOATS * NV <= data.len()` (this function's contract).
+                // V::FLOATS * NV <= data.len()` for both rows (this function's contract).
+                let (r0, r1) = unsafe {
+                    (
+                        load_unchecked::<V>(data, at0 + V::FLOATS * k),
+                        load_unchecked::<V>(data, at1 + V::FLOATS * k),
+                    )
+                };
+                W::fma_pair(&mut a[0][k], &mut b[0][k], r0, y_weight[iy]);
+                W::fma_pair(&mut a[1][k], &mut b[1][k], r1, y_weight[iy + 1]);
+            }
+            iy += 2;
+        }
+        if iy < ny {
+            let at = zb + y_offset[iy] as usize;
+            for k in 0..NV {
+                // SAFETY: as above.
                 let row = unsafe { load_unchecked::<V>(data, at + V::FLOATS * k) };
-                W::fma_pair(&mut a[k], &mut b[k], row, y_weight[iy]);
+                W::fma_pair(&mut a[0][k], &mut b[0][k], row, y_weight[iy]);
             }
         }
         for k in 0..NV {
-            acc[k] = W::fma(acc[k], W::join(a[k], b[k]), z_weight[iz]);
+            let plane = W::join(a[0][k].add(a[1][k]), b[0][k].add(b[1][k]));
+            acc[k] = W::fma(acc[k], plane, z_weight[iz]);
         }
     }
     acc
