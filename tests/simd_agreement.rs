@@ -418,3 +418,227 @@ fn every_kernel_width_matches_core() {
         }
     }
 }
+
+/// fvr-core's image of `frame` for every spectrum of `specs` (its `render_channels`).
+fn core_frame(
+    specs: &[fvr_simd::SpectrumBuf],
+    frame: &fvr_core::Frame,
+) -> (Vec<Vec<f32>>, fvr_core::FrameReport) {
+    let spectra: Vec<Spectrum> = specs.iter().map(|s| s.spectrum().unwrap()).collect();
+    let refs: Vec<&Spectrum> = spectra.iter().collect();
+    let mem = spectra[0]
+        .plan()
+        .memory_for_view(&frame.view, frame.size)
+        .unwrap();
+    let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
+    let n = frame.size.width * frame.size.height;
+    let mut imgs = vec![vec![0.0f32; n]; specs.len()];
+    let mut views: Vec<&mut [f32]> = imgs.iter_mut().map(|i| i.as_mut_slice()).collect();
+    let rep = fvr_core::render_channels(&refs, frame, &mut views, &mut ws).unwrap();
+    (imgs, rep)
+}
+
+/// Every depth cue, with and without shading, 1 and 2 threads, against fvr-core's render of
+/// the same frame (same kernels and estimate), and the exponential cue against the closed form.
+#[test]
+fn every_cue_and_shading_matches_core() {
+    use fvr_core::{DepthCue, Frame, Light};
+    let dims = [30, 28, 32];
+    let blobs = random_blobs(dims, 6, 41);
+    let volume = sample_blobs(dims, &blobs);
+    let light = Light {
+        direction: [0.4, 0.8, -0.3],
+        ambient: 0.4,
+        diffuse: 0.9,
+    };
+    for (eps, rn) in [(1e-4, 2.0), (1e-6, 2.0), (1e-4, 8.0)] {
+        let r = rn / 32.0;
+        let req = PlanRequest {
+            max_extinction: r,
+            ..PlanRequest::tolerance(eps)
+        };
+        let plan = Plan::new(dims, &req).unwrap();
+        let spec = fvr_simd::prepare(&plan, &volume, Background::Value(0.0), 2).unwrap();
+        let cues = [
+            DepthCue::None,
+            DepthCue::Exponential { extinction: r },
+            DepthCue::ExponentialConvolved {
+                extinction: r,
+                width: 0,
+            },
+            DepthCue::ExponentialConvolved {
+                extinction: r,
+                width: 16,
+            },
+            DepthCue::Taylor {
+                extinction: r,
+                order: 3,
+            },
+            DepthCue::Linear {
+                average: 1.0,
+                slope: -r,
+            },
+        ];
+        let mut renderers: Vec<fvr_simd::Renderer> = [1, 2]
+            .iter()
+            .map(|&t| fvr_simd::Renderer::new(&spec, t).unwrap())
+            .collect();
+        let mut worst = [0.0f64; 6];
+        let mut widest = 0;
+        let cue_index = |c: &DepthCue| cues.iter().position(|x| x == c).unwrap_or(0);
+        for (vi, view) in test_views(2, 19).into_iter().enumerate() {
+            let size = covering_size(&view, dims);
+            for cue in cues {
+                for lit in [None, Some(light)] {
+                    if lit.is_some() && vi % 2 == 1 && !matches!(cue, DepthCue::Exponential { .. })
+                    {
+                        continue;
+                    }
+                    let frame = Frame {
+                        view,
+                        size,
+                        cue,
+                        light: lit,
+                    };
+                    let (want, want_rep) = core_frame(std::slice::from_ref(&spec), &frame);
+                    let mut first: Option<Vec<f32>> = None;
+                    for rd in renderers.iter_mut() {
+                        let mut img = vec![0.0f32; size.width * size.height];
+                        let rep = rd.render_frame(&frame, &mut img).unwrap();
+                        // Same camera and kernels; the estimate integrates each backend's own
+                        // exponential tables (fitted independently), so it agrees to the fits.
+                        assert_eq!(rep.camera, want_rep.camera, "{cue:?}");
+                        assert_eq!(rep.kernel_width, want_rep.kernel_width, "{cue:?}");
+                        assert!(
+                            (rep.estimate - want_rep.estimate).abs() <= 1e-2 * want_rep.estimate,
+                            "{cue:?}: estimate {} against fvr-core's {}",
+                            rep.estimate,
+                            want_rep.estimate
+                        );
+                        let d = rel_l2(&img, &to_f64(&want[0]));
+                        let ctx = format!(
+                            "eps {eps:e} R.N {rn} {cue:?} light {} view {:?} threads {}",
+                            lit.is_some(),
+                            view.direction,
+                            rd.threads()
+                        );
+                        // Same kernels, f32 roundoff apart (FMA vs mul + add, summation order).
+                        assert!(d <= 2e-6_f64.max(0.05 * eps), "{ctx}: vs core {d:.2e}");
+                        worst[cue_index(&cue)] = worst[cue_index(&cue)].max(d);
+                        widest = widest.max(rep.kernel_width);
+                        if cue == (DepthCue::Exponential { extinction: r }) && lit.is_none() {
+                            let cam = Camera::new(&view, size, dims).unwrap();
+                            let exact = closed_form_image(&blobs, &cam, r);
+                            let e = rel_l2(&img, &exact);
+                            assert!(e <= eps, "{ctx}: vs closed form {e:.2e}");
+                        }
+                        match &first {
+                            None => first = Some(img),
+                            Some(f) => assert_eq!(f, &img, "{ctx}: 1 vs 2 threads"),
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "eps {eps:e} R.N {rn}: widest kernel {widest}, worst vs core per cue \
+             (none, exp, paper, paper16, taylor3, linear) {:?}",
+            worst.map(|x| format!("{x:.1e}"))
+        );
+    }
+}
+
+/// The threaded ray caster is fvr-core's, bitwise, for every thread count: trilinear and
+/// B-spline, homogeneous extinction and a density, with shading, with and without the
+/// transmittance output; errors are the same too.
+#[test]
+fn threaded_ray_caster_is_core_bitwise() {
+    use fvr_core::raycast::{Integration, Interpolation, Opacity, RayCast};
+    use fvr_core::Light;
+    let dims = [18, 15, 13];
+    let volume = sample_blobs(dims, &random_blobs(dims, 4, 61));
+    let gamma: Vec<f32> = volume.iter().map(|v| 0.05 * v).collect();
+    let light = Light {
+        direction: [0.3, -0.5, 0.8],
+        ambient: 0.4,
+        diffuse: 0.6,
+    };
+    let configs = [
+        (
+            Interpolation::BandLimited,
+            Opacity::Homogeneous { extinction: 0.04 },
+            Integration::Continuous { tolerance: 1e-5 },
+            None,
+        ),
+        (
+            Interpolation::Trilinear,
+            Opacity::Homogeneous { extinction: 0.0 },
+            Integration::Discrete { step: 0.5 },
+            Some(light),
+        ),
+        (
+            Interpolation::BSpline { degree: 3 },
+            Opacity::Density { gamma: &gamma },
+            Integration::Continuous { tolerance: 1e-4 },
+            Some(light),
+        ),
+    ];
+    for (interpolation, opacity, integration, light) in configs {
+        let rc = RayCast {
+            background: 0.1,
+            opacity,
+            integration,
+            interpolation,
+            light,
+            ..RayCast::new(&volume, dims)
+        };
+        for view in test_views(2, 5) {
+            let size = covering_size(&view, dims);
+            let cam = Camera::new(&view, size, dims).unwrap();
+            let n = size.width * size.height;
+            let mut scratch = vec![0.0f64; rc.scratch_len()];
+            let (mut want, mut want_t) = (vec![0.0f32; n], vec![0.0f32; n]);
+            let want_rep = rc
+                .render(&cam, &mut want, Some(&mut want_t), &mut scratch)
+                .unwrap();
+            for threads in [1, 2, 3] {
+                let (mut img, mut tr) = (vec![0.0f32; n], vec![0.0f32; n]);
+                let rep = fvr_simd::raycast::render(
+                    &rc,
+                    &cam,
+                    &mut img,
+                    Some(&mut tr),
+                    &mut scratch,
+                    threads,
+                )
+                .unwrap();
+                assert_eq!(img, want, "{interpolation:?} threads {threads}");
+                assert_eq!(tr, want_t);
+                assert_eq!(rep, want_rep);
+                let mut plain = vec![0.0f32; n];
+                fvr_simd::raycast::render(&rc, &cam, &mut plain, None, &mut scratch, threads)
+                    .unwrap();
+                assert_eq!(plain, want);
+            }
+        }
+    }
+    // Errors as fvr-core reports them.
+    let rc = RayCast::new(&volume, dims);
+    let cam = Camera::new(
+        &View::along([0.0, 0.0, 1.0]),
+        covering_size(&View::along([0.0, 0.0, 1.0]), dims),
+        dims,
+    )
+    .unwrap();
+    let mut scratch = vec![0.0f64; rc.scratch_len()];
+    let mut small = vec![0.0f32; 3];
+    assert!(matches!(
+        fvr_simd::raycast::render(&rc, &cam, &mut small, None, &mut scratch, 2),
+        Err(Error::BufferSize { .. })
+    ));
+    let mut img = vec![0.0f32; cam.size.width * cam.size.height];
+    assert!(matches!(
+        fvr_simd::raycast::render(&rc, &cam, &mut img, None, &mut [], 2),
+        Err(Error::BufferSize { .. })
+    ));
+}

@@ -22,7 +22,7 @@ use crate::error::Error;
 use crate::kernel::deapod::Deapodization;
 use crate::kernel::least_squares::AxisSystem;
 use crate::kernel::table::{KernelTable, MAX_WIDTH};
-use crate::kernel::view::ComplexTable;
+use crate::kernel::view::{ComplexTable, TapValues};
 use crate::kernel::{KernelFamily, KernelShape};
 use crate::sample::Precision;
 use crate::spectrum::{EnergyProfile, PROFILE_BINS};
@@ -789,7 +789,7 @@ impl Plan {
         profile: Option<&EnergyProfile>,
         cue: &DepthCue,
         dir: [f64; 3],
-        exponential: Option<&[ComplexTable; 3]>,
+        exponential: Option<[&dyn TapValues; 3]>,
     ) -> f64 {
         let bins = |d: usize| profile.map(|p| &p.bins[d]);
         let weighted = |e: &[AxisError; 3]| [0, 1, 2].map(|d| e[d].weighted(bins(d)));
@@ -800,10 +800,10 @@ impl Plan {
             (DepthCue::Exponential { .. }, Some(tables)) if r > 0.0 => {
                 let shifted = [0, 1, 2].map(|d| {
                     let a = r * dir[d];
-                    let t = &tables[d];
+                    let t = tables[d];
                     axis_error_of(
-                        t.width(),
-                        |tap, u| t.value(tap, u),
+                        t.taps(),
+                        |tap, u| t.tap_value(tap, u),
                         &self.deapod,
                         self.dims[d],
                         self.grid[d],

@@ -234,14 +234,8 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
             if !S::BLOCK_FLOAT {
                 // The energy profile (the f32 path; the fixed formats stay integer per sample and
                 // estimate with the worst position).
-                let mut row_energy = 0.0f64;
-                for (ix, v) in src.iter().enumerate() {
-                    let d = (v.to_f32() - centre.value) as f64;
-                    energy[0][bin_of(ix, nx)] += d * d;
-                    row_energy += d * d;
-                }
-                energy[1][bin_of(iy, ny)] += row_energy;
-                energy[2][bin_of(iz, nz)] += row_energy;
+                let row = src.iter().map(|v| v.to_f32());
+                add_row_energy(&mut energy, row, [iy, iz], dims, centre.value);
             }
             let e_row = S::pack_row(src, &scale, dx, dy[iy], dz[iz], &mut line[..mx / 2]);
             let out = &mut spectrum[(iz * my + iy) * row..][..row];
@@ -320,6 +314,26 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
         Some(p) if !S::BLOCK_FLOAT => spectrum.with_profile(p),
         _ => spectrum,
     })
+}
+
+/// Adds the squared deviations from `centre` of the x row `(iy, iz)` of a volume of `dims` to
+/// the per-axis bins of `energy` (what [`profile_of`] normalises). Every prepare, on any
+/// backend, accumulates its profile with this.
+pub fn add_row_energy(
+    energy: &mut [[f64; PROFILE_BINS]; 3],
+    row: impl Iterator<Item = f32>,
+    [iy, iz]: [usize; 2],
+    dims: [usize; 3],
+    centre: f32,
+) {
+    let mut row_energy = 0.0f64;
+    for (ix, v) in row.enumerate() {
+        let d = (v - centre) as f64;
+        energy[0][bin_of(ix, dims[0])] += d * d;
+        row_energy += d * d;
+    }
+    energy[1][bin_of(iy, dims[1])] += row_energy;
+    energy[2][bin_of(iz, dims[2])] += row_energy;
 }
 
 /// Normalises per-bin energies into an [`EnergyProfile`] (`None` for an all-zero volume or

@@ -16,7 +16,7 @@ use crate::fixed::{CQ31, Q15, Q31};
 use crate::image::{synthesize, synthesize_as, workspace_len, workspace_len_as, PixelOps};
 use crate::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
 use crate::kernel::table::MAX_WIDTH;
-use crate::kernel::view::ComplexTable;
+use crate::kernel::view::{ComplexTable, TapValues};
 use crate::plan::Plan;
 pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
 use crate::sample::Sample;
@@ -118,7 +118,7 @@ pub fn render_channels(
     }
     let dir = camera.dir;
     let fit_target = (plan.tolerance() * 0.02).max(2e-8);
-    let mut estimate = view_estimate(spectra, &DepthCue::None, dir, None);
+    let mut estimate = view_estimate(spectra.iter().copied(), &DepthCue::None, dir, None);
     let mut kernel_width = plan.kernel().width;
     let mut job = Channels {
         spectra,
@@ -142,7 +142,7 @@ pub fn render_channels(
     // what its cue needs (the jets' tables alone take ~70 KB).
     match cue {
         DepthCue::None => {
-            estimate = view_estimate(spectra, &cue, dir, None);
+            estimate = view_estimate(spectra.iter().copied(), &cue, dir, None);
             f32_plain(&mut job, plan, light, dir)?
         }
         DepthCue::Exponential { extinction: r } => {
@@ -224,15 +224,16 @@ impl Channels<'_, '_, '_> {
     }
 }
 
-/// The data-aware estimate of a view, the worst over its channels' energy profiles.
-fn view_estimate(
-    spectra: &[&Spectrum],
+/// The data-aware estimate of a view, the worst over its channels' energy profiles
+/// ([`Plan::frame_estimate`]); every f32 backend reports this.
+pub fn view_estimate<'s, 'a: 's>(
+    spectra: impl IntoIterator<Item = &'s Spectrum<'a>>,
     cue: &DepthCue,
     dir: [f64; 3],
-    exponential: Option<&[ComplexTable; 3]>,
+    exponential: Option<[&dyn TapValues; 3]>,
 ) -> f64 {
     spectra
-        .iter()
+        .into_iter()
         .map(|s| s.plan().frame_estimate(s.profile(), cue, dir, exponential))
         .fold(0.0, f64::max)
 }
@@ -258,7 +259,12 @@ fn f32_exponential(
 ) -> Result<(Option<usize>, f64), Error> {
     let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
     let axes = [axes[0]?, axes[1]?, axes[2]?];
-    let estimate = view_estimate(job.spectra, job.cue, dir, Some(&axes));
+    let estimate = view_estimate(
+        job.spectra.iter().copied(),
+        job.cue,
+        dir,
+        Some([&axes[0], &axes[1], &axes[2]]),
+    );
     if r > plan.max_extinction() {
         check(plan, estimate)?;
     }

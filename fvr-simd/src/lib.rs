@@ -28,7 +28,10 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod cued;
+pub mod lsq;
 pub mod prepare;
+pub mod raycast;
 pub mod render;
 pub mod rfft;
 pub mod simd;

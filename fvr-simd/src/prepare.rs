@@ -23,7 +23,9 @@ use crate::rfft::RealLine;
 use crate::team::{share, Team};
 use crate::vfft::{put_row, row_vectors, take_row, Direction, VPlan};
 use fvr_core::error::Buffer;
-use fvr_core::{Background, Error, Plan, Spectrum};
+use fvr_core::prepare::{add_row_energy, profile_of};
+use fvr_core::spectrum::PROFILE_BINS;
+use fvr_core::{Background, Error, Plan, Spectrum, SpectrumMeta};
 use num_complex::Complex32;
 use rustfft::FftPlanner;
 use wide::f32x8;
@@ -33,8 +35,15 @@ use wide::f32x8;
 pub struct SpectrumBuf {
     plan: Plan,
     data: Vec<Complex32>,
-    background: f32,
+    meta: SpectrumMeta,
 }
+
+/// The meta of a spectrum not prepared yet: background 0, no profile.
+const EMPTY: SpectrumMeta = SpectrumMeta {
+    background: 0.0,
+    exponent: 0,
+    profile: None,
+};
 
 impl SpectrumBuf {
     /// Zeroed storage for `plan` (background 0).
@@ -42,7 +51,7 @@ impl SpectrumBuf {
         SpectrumBuf {
             plan: *plan,
             data: vec![Complex32::new(0.0, 0.0); plan.spectrum_len()],
-            background: 0.0,
+            meta: EMPTY,
         }
     }
 
@@ -51,13 +60,13 @@ impl SpectrumBuf {
         SpectrumBuf {
             plan: *spectrum.plan(),
             data: spectrum.data().to_vec(),
-            background: spectrum.background(),
+            meta: spectrum.meta(),
         }
     }
 
     /// The borrowed view every slicer takes.
     pub fn spectrum(&self) -> Result<Spectrum<'_>, Error> {
-        Spectrum::from_parts(&self.plan, &self.data, self.background)
+        Spectrum::from_meta(&self.plan, &self.data, self.meta)
     }
 
     /// The plan.
@@ -72,7 +81,13 @@ impl SpectrumBuf {
 
     /// The background split off.
     pub fn background(&self) -> f32 {
-        self.background
+        self.meta.background
+    }
+
+    /// The storage and what goes with it (background, energy profile), for callers that keep
+    /// spectra as plain vectors and rebuild them with [`Spectrum::from_meta`].
+    pub fn into_parts(self) -> (Vec<Complex32>, SpectrumMeta) {
+        (self.data, self.meta)
     }
 }
 
@@ -87,7 +102,7 @@ pub fn prepare(
     let mut out = SpectrumBuf {
         plan: *plan,
         data: Vec::new(),
-        background: 0.0,
+        meta: EMPTY,
     };
     prepare_into(plan, volume, background, threads, &mut out)?;
     Ok(out)
@@ -192,6 +207,8 @@ struct Scratch {
     lines: Vec<Complex32>,
     a: Vec<f32x8>,
     b: Vec<f32x8>,
+    /// This thread's share of the energy profile (pass 1).
+    energy: [[f64; PROFILE_BINS]; 3],
 }
 
 pub(crate) fn prepare_with(
@@ -242,7 +259,10 @@ fn prepare_engine(
     let tables = tables(plan).ok_or(fft_err)?;
 
     out.plan = *plan;
-    out.background = c;
+    out.meta = SpectrumMeta {
+        background: c,
+        ..EMPTY
+    };
     if out.data.len() != slen {
         out.data = vec![Complex32::new(0.0, 0.0); slen];
     }
@@ -266,6 +286,7 @@ fn prepare_engine(
             },
             a: vec![f32x8::ZERO; my.max(mz) * v],
             b: vec![f32x8::ZERO; my.max(mz) * v],
+            energy: [[0.0; PROFILE_BINS]; 3],
         })
         .collect();
 
@@ -286,6 +307,14 @@ fn prepare_engine(
             },
         );
     }
+
+    let mut energy = [[0.0f64; PROFILE_BINS]; 3];
+    for s in &scratch {
+        for (total, part) in energy.iter_mut().flatten().zip(s.energy.iter().flatten()) {
+            *total += part;
+        }
+    }
+    out.meta.profile = profile_of(&energy, dims);
 
     // Pass 2: z for every (jy, jx) line.
     {
@@ -343,6 +372,7 @@ fn xy_plane(
     for iy in 0..ny {
         let scale = t.dy[iy] * t.dz[iz];
         let src = &volume[(iz * ny + iy) * nx..][..nx];
+        add_row_energy(&mut s.energy, src.iter().copied(), [iy, iz], dims, c);
         // Packed as z[m] = x[2m] + i x[2m+1]: the real line is the float view of the row.
         let dst: &mut [f32] = bytemuck::cast_slice_mut(&mut s.packed[iy * h..][..h]);
         let (head, tail) = dst.split_at_mut(nx.min(2 * h));

@@ -34,6 +34,24 @@ pub struct ComplexTable {
 
 const ZERO: Complex32 = Complex32::new(0.0, 0.0);
 
+/// The f64 tap values of an axis's weight table, what the per-view error model integrates
+/// ([`crate::Plan::frame_estimate`]); any backend's exponential tables implement it.
+pub trait TapValues {
+    /// Taps.
+    fn taps(&self) -> usize;
+    /// The weight of tap `t` at offset `u` in [0, 1).
+    fn tap_value(&self, t: usize, u: f64) -> Complex64;
+}
+
+impl TapValues for ComplexTable {
+    fn taps(&self) -> usize {
+        ComplexTable::width(self)
+    }
+    fn tap_value(&self, t: usize, u: f64) -> Complex64 {
+        self.value(t, u)
+    }
+}
+
 impl ComplexTable {
     /// Fits `f(tap, u)` for `width` taps with the lowest degree (from `start`) whose worst error
     /// over a fine grid is at most `target` relative to the largest value; returns the table and
