@@ -566,6 +566,63 @@ impl Plan {
         }
     }
 
+    /// The paper's route to the exponential cue (`DepthCue::ExponentialConvolved`): per axis the
+    /// interpolation filter convolved with the depth kernel, `H' = B * H`, `width` taps (0: the
+    /// plan's width + 4). Returns the width used and the three tables.
+    pub fn convolved_tables(
+        &self,
+        dir: [f64; 3],
+        r: f64,
+        width: usize,
+    ) -> Result<(usize, [ComplexTable; 3]), Error> {
+        let w = if width == 0 {
+            (self.shape.width + 4).min(MAX_WIDTH)
+        } else {
+            width
+        };
+        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let axes = [0, 1, 2].map(|d| {
+            ComplexTable::convolved(
+                &self.table,
+                r * dir[d],
+                self.dims[d],
+                self.grid[d],
+                w,
+                self.table.degree(),
+                fit_target,
+            )
+        });
+        Ok((w, [axes[0]?.0, axes[1]?.0, axes[2]?.0]))
+    }
+
+    /// `Err(ToleranceUnreachable)` when a view's `estimate` misses the tolerance and the plan
+    /// was not made with `best_effort`: the rule every renderer applies to a view it judges.
+    pub fn check_estimate(&self, estimate: f64) -> Result<(), Error> {
+        if estimate > self.tolerance && !self.best_effort {
+            return Err(Error::ToleranceUnreachable {
+                requested: self.tolerance,
+                best: estimate,
+            });
+        }
+        Ok(())
+    }
+
+    /// The jet axes of a view along `dir` (linear and Taylor cues): the jet variable e stands
+    /// for `scale * t`, `t = V.x`, so axis d carries `exp(e scale V_d x_d)`, `len` orders.
+    pub fn jet_axes(
+        &self,
+        dir: [f64; 3],
+        scale: f64,
+        len: usize,
+    ) -> Result<[crate::slice::JetAxis; 3], Error> {
+        let t = [0, 1, 2].map(|d| self.jet_tables(d, scale * dir[d], len));
+        Ok([
+            crate::slice::JetAxis::new(t[0]?, len),
+            crate::slice::JetAxis::new(t[1]?, len),
+            crate::slice::JetAxis::new(t[2]?, len),
+        ])
+    }
+
     /// The linear and Taylor cues' weights for axis `d`: the jet coefficients `(kappa x)^m / m!`
     /// of the depth weight `exp(kappa x_d)`, `m = 0..len`, by least squares or from the
     /// kernel's derivatives (`phi^(m)(s) / m!` times `(i M kappa / 2 pi)^m`).

@@ -13,14 +13,13 @@ use crate::camera::{Camera, ImageSize, View};
 use crate::cue::{DepthCue, Light};
 use crate::error::{Buffer, Error};
 use crate::fixed::{CQ31, Q15, Q31};
-use crate::image::{synthesize, synthesize_as, workspace_len, workspace_len_as, PixelOps};
+use crate::image::{synthesize, synthesize_as, workspace_len_as, PixelOps};
 use crate::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
-use crate::kernel::table::MAX_WIDTH;
-use crate::kernel::view::{ComplexTable, TapValues};
+use crate::kernel::view::TapValues;
 use crate::plan::Plan;
 pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
 use crate::sample::Sample;
-use crate::slice::{extract, extract_fixed, AxisKernel, JetAxis, JetWeight, Weight};
+use crate::slice::{extract, extract_fixed, AxisKernel, JetWeight, Weight};
 use crate::spectrum::Spectrum;
 use num_complex::{Complex32, Complex64};
 
@@ -79,43 +78,16 @@ pub fn render_channels(
     images: &mut [&mut [f32]],
     workspace: &mut [Complex32],
 ) -> Result<FrameReport, Error> {
-    let Some(first) = spectra.first() else {
-        return Err(Error::SpectrumMismatch);
-    };
-    let plan = first.plan();
-    if images.len() != spectra.len()
-        || spectra.iter().any(|s| {
-            s.plan().dims() != plan.dims()
-                || s.plan().grid() != plan.grid()
-                || s.plan().kernel() != plan.kernel()
-        })
-    {
-        return Err(Error::SpectrumMismatch);
-    }
-    frame.cue.validate()?;
+    let (plan, camera) = check_frame(
+        spectra,
+        frame,
+        images.iter().map(|i| i.len()),
+        workspace.len(),
+    )?;
     let light = match frame.light {
         Some(l) => Some((l, l.unit()?)),
         None => None,
     };
-    let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
-    let needed = workspace_len(camera.lu, camera.lv);
-    if workspace.len() < needed {
-        return Err(Error::BufferSize {
-            buffer: Buffer::Workspace,
-            needed,
-            got: workspace.len(),
-        });
-    }
-    let size = frame.size;
-    for image in images.iter() {
-        if image.len() < size.width * size.height {
-            return Err(Error::BufferSize {
-                buffer: Buffer::Image,
-                needed: size.width * size.height,
-                got: image.len(),
-            });
-        }
-    }
     let dir = camera.dir;
     let fit_target = (plan.tolerance() * 0.02).max(2e-8);
     let mut estimate = view_estimate(spectra.iter().copied(), &DepthCue::None, dir, None);
@@ -154,13 +126,10 @@ pub fn render_channels(
             extinction: r,
             width,
         } => {
-            let w = if width == 0 {
-                (plan.kernel().width + 4).min(MAX_WIDTH)
-            } else {
-                width
-            };
+            let (w, axes) = plan.convolved_tables(dir, r, width)?;
             kernel_width = w;
-            f32_convolved(&mut job, plan, light, dir, r, w, fit_target)?;
+            let finish = shading(light, dir, r);
+            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?
         }
         DepthCue::Linear { average, slope } => {
             f32_linear(&mut job, plan, light, dir, average, slope)?
@@ -224,6 +193,51 @@ impl Channels<'_, '_, '_> {
     }
 }
 
+/// Checks a frame against its channels and buffers, in any format: one image per spectrum,
+/// every spectrum of one plan, a valid cue, a workspace and images of at least the view's
+/// sizes. Returns the plan and the camera.
+fn check_frame<'p, S: Sample>(
+    spectra: &[&Spectrum<'p, S>],
+    frame: &Frame,
+    image_lens: impl ExactSizeIterator<Item = usize>,
+    workspace: usize,
+) -> Result<(&'p Plan, Camera), Error> {
+    let Some(first) = spectra.first() else {
+        return Err(Error::SpectrumMismatch);
+    };
+    let plan = first.plan();
+    if image_lens.len() != spectra.len()
+        || spectra.iter().any(|s| {
+            s.plan().dims() != plan.dims()
+                || s.plan().grid() != plan.grid()
+                || s.plan().kernel() != plan.kernel()
+        })
+    {
+        return Err(Error::SpectrumMismatch);
+    }
+    frame.cue.validate()?;
+    let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
+    let needed = workspace_len_as(camera.lu, camera.lv, S::PRECISION);
+    if workspace < needed {
+        return Err(Error::BufferSize {
+            buffer: Buffer::Workspace,
+            needed,
+            got: workspace,
+        });
+    }
+    let pixels = frame.size.width * frame.size.height;
+    for got in image_lens {
+        if got < pixels {
+            return Err(Error::BufferSize {
+                buffer: Buffer::Image,
+                needed: pixels,
+                got,
+            });
+        }
+    }
+    Ok((plan, camera))
+}
+
 /// The data-aware estimate of a view, the worst over its channels' energy profiles
 /// ([`Plan::frame_estimate`]); every f32 backend reports this.
 pub fn view_estimate<'s, 'a: 's>(
@@ -266,37 +280,11 @@ fn f32_exponential(
         Some([&axes[0], &axes[1], &axes[2]]),
     );
     if r > plan.max_extinction() {
-        check(plan, estimate)?;
+        plan.check_estimate(estimate)?;
     }
     let finish = shading(light, dir, r);
     job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
     Ok((axes.iter().map(|a| a.width()).max(), estimate))
-}
-
-#[inline(never)]
-fn f32_convolved(
-    job: &mut Channels,
-    plan: &Plan,
-    light: Lit,
-    dir: [f64; 3],
-    r: f64,
-    w: usize,
-    fit_target: f64,
-) -> Result<(), Error> {
-    let axes = [0, 1, 2].map(|d| {
-        ComplexTable::convolved(
-            plan.table(),
-            r * dir[d],
-            plan.dims()[d],
-            plan.grid()[d],
-            w,
-            plan.table().degree(),
-            fit_target,
-        )
-    });
-    let axes = [axes[0]?.0, axes[1]?.0, axes[2]?.0];
-    let finish = shading(light, dir, r);
-    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))
 }
 
 #[inline(never)]
@@ -309,7 +297,7 @@ fn f32_linear(
     slope: f64,
 ) -> Result<(), Error> {
     // Jets in the depth variable: coefficient 1 is the transform of q t.
-    let axes = jet_axes(plan, dir, 1.0, 2)?;
+    let axes = plan.jet_axes(dir, 1.0, 2)?;
     let finish = shading_jet(light, dir, |c: &JetWeight| {
         (
             c.c[0] * average as f32 + c.c[1] * slope as f32,
@@ -330,7 +318,7 @@ fn f32_taylor(
 ) -> Result<(), Error> {
     // Jets scaled by -R: the Taylor polynomial is the sum of the coefficients, its derivative
     // (for shading) -R times the sum of all but the last.
-    let axes = jet_axes(plan, dir, -r, order + 1)?;
+    let axes = plan.jet_axes(dir, -r, order + 1)?;
     let finish = shading_jet(light, dir, |c: &JetWeight| {
         let mut sum = Complex32::new(0.0, 0.0);
         let mut lower = Complex32::new(0.0, 0.0);
@@ -343,32 +331,6 @@ fn f32_taylor(
         (sum, lower * (-r) as f32)
     });
     job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))
-}
-
-fn check(plan: &crate::plan::Plan, estimate: f64) -> Result<(), Error> {
-    if estimate > plan.tolerance() && !plan.best_effort() {
-        return Err(Error::ToleranceUnreachable {
-            requested: plan.tolerance(),
-            best: estimate,
-        });
-    }
-    Ok(())
-}
-
-/// The jet axes of a view: the jet variable e stands for `scale * t`, `t = V.x`, so axis d
-/// carries `exp(e scale V_d x_d)`.
-fn jet_axes(
-    plan: &crate::plan::Plan,
-    dir: [f64; 3],
-    scale: f64,
-    len: usize,
-) -> Result<[JetAxis; 3], Error> {
-    let t = [0, 1, 2].map(|d| plan.jet_tables(d, scale * dir[d], len));
-    Ok([
-        JetAxis::new(t[0]?, len),
-        JetAxis::new(t[1]?, len),
-        JetAxis::new(t[2]?, len),
-    ])
 }
 
 /// The per-point multiplier of plain and exponential views: 1, or with shading
@@ -574,45 +536,20 @@ where
     <WR as Weight<S::Spec>>::Acc: WideAcc,
     <WC as Weight<S::Spec>>::Acc: WideAcc,
 {
-    let Some(first) = spectra.first() else {
-        return Err(Error::SpectrumMismatch);
-    };
-    let plan = first.plan();
-    if images.len() != spectra.len()
-        || exponents.len() < spectra.len()
-        || spectra.iter().any(|s| {
-            s.plan().dims() != plan.dims()
-                || s.plan().grid() != plan.grid()
-                || s.plan().kernel() != plan.kernel()
-        })
-    {
+    if exponents.len() < spectra.len() {
         return Err(Error::SpectrumMismatch);
     }
-    frame.cue.validate()?;
     if frame.light.is_some() {
         return Err(Error::Unsupported {
             what: "shading in fixed point",
         });
     }
-    let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
-    let needed = workspace_len_as(camera.lu, camera.lv, S::PRECISION);
-    if workspace.len() < needed {
-        return Err(Error::BufferSize {
-            buffer: Buffer::Workspace,
-            needed,
-            got: workspace.len(),
-        });
-    }
-    let size = frame.size;
-    for image in images.iter() {
-        if image.len() < size.width * size.height {
-            return Err(Error::BufferSize {
-                buffer: Buffer::Image,
-                needed: size.width * size.height,
-                got: image.len(),
-            });
-        }
-    }
+    let (plan, camera) = check_frame(
+        spectra,
+        frame,
+        images.iter().map(|i| i.len()),
+        workspace.len(),
+    )?;
     let floor = crate::plan::floor_of(S::PRECISION);
     let dir = camera.dir;
     let fit_target = (plan.tolerance() * 0.02).max(2e-8);
@@ -626,7 +563,7 @@ where
             let roundoff = floor * amp.max(1.0);
             libm::sqrt(planned * planned + roundoff * roundoff)
         };
-        check(plan, e)?;
+        plan.check_estimate(e)?;
         Ok(e)
     };
     // After the render: the terms of [`BFP_NSR`].
@@ -752,6 +689,42 @@ where
     Ok(x.width().max(y.width()).max(z.width()))
 }
 
+/// The relative error the weights' quantization adds to a view. Along the slice the offsets of
+/// axis d step by `M_d right_d / Lu` per column and `M_d up_d / Lv` per row (in cells of the
+/// padded grid). Where both steps are (near) multiples of `1/q`, `q <= 8`, the slice's points
+/// share at most `q` offsets (axis-aligned and coordinate-plane views, slice grids
+/// commensurate with the padded grid): that axis's worst offset counts, and such axes add
+/// linearly (their errors are coherent over the whole image). Otherwise the offsets sweep the
+/// cell and the axis adds its rms over the offsets, in quadrature with the other sweeping ones.
+fn weight_quantization<W: FixedWeight>(
+    camera: &Camera,
+    grid: [usize; 3],
+    axes: [&FixedAxis<W>; 3],
+) -> f64 {
+    // Drift of the offsets across the slice from the nearest q-periodic pattern, in cells.
+    let drift = |step: f64, len: usize| {
+        (1..=8)
+            .map(|q| {
+                let s = step * q as f64;
+                (s - libm::round(s)).abs() * len as f64
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (mut shared, mut sweeping) = (0.0f64, 0.0f64);
+    for (d, axis) in axes.iter().enumerate() {
+        let m = grid[d] as f64;
+        let su = m * camera.right[d] / camera.lu as f64;
+        let sv = m * camera.up[d] / camera.lv as f64;
+        // Four cells of drift still leave neighbouring points' offsets close: count them shared.
+        if drift(su, camera.lu) < 4.0 && drift(sv, camera.lv) < 4.0 {
+            shared += axis.quantization();
+        } else {
+            sweeping += axis.quantization_rms() * axis.quantization_rms();
+        }
+    }
+    shared + libm::sqrt(sweeping)
+}
+
 /// The channels of one fixed-point frame.
 struct FixedJob<'a, 'b, 'c, S: Sample> {
     spectra: &'a [&'a Spectrum<'a, S>],
@@ -797,9 +770,7 @@ impl<S: PixelOps<Work = CQ31>> FixedJob<'_, '_, '_, S> {
                 * axes.iter().map(|a| a.l2()).product::<f64>();
             let roundoff = if rms > 0.0 { noise / rms } else { 0.0 };
             self.roundoff = self.roundoff.max(roundoff);
-            // Linear, not in quadrature: an axis-aligned view's points share their offsets,
-            // so the three axes' errors are coherent over the whole slice.
-            self.weights = axes.iter().map(|a| a.quantization()).sum();
+            self.weights = weight_quantization(self.camera, spectrum.plan().grid(), axes);
             // The slice's own rounding to its codes (one LSB against their rms).
             if energy > 0 {
                 let store = libm::sqrt(slice.len() as f64 / energy as f64);

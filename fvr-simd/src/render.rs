@@ -35,7 +35,6 @@ use crate::team::{share, Team};
 use crate::vfft::{row_vectors, Direction, VPlan};
 use fvr_core::camera::box_chord;
 use fvr_core::error::Buffer;
-use fvr_core::kernel::table::MAX_WIDTH;
 use fvr_core::kernel::view::{ComplexTable, TapValues};
 use fvr_core::plan::Weights;
 use fvr_core::render::view_estimate;
@@ -580,7 +579,7 @@ fn build_job(
             let mut judge = |tables: [&dyn TapValues; 3]| {
                 estimate = view_estimate(spectra, &cue, dir, Some(tables));
                 if r > plan.max_extinction() {
-                    check(plan, estimate)?;
+                    plan.check_estimate(estimate)?;
                 }
                 Ok::<(), Error>(())
             };
@@ -617,29 +616,13 @@ fn build_job(
             extinction: r,
             width,
         } => {
-            let w = if width == 0 {
-                (plan.kernel().width + 4).min(MAX_WIDTH)
-            } else {
-                width
-            };
+            let (w, axes) = plan.convolved_tables(dir, r, width)?;
             kernel_width = w;
-            let axes = [0, 1, 2].map(|d| {
-                ComplexTable::convolved(
-                    plan.table(),
-                    r * dir[d],
-                    plan.dims()[d],
-                    plan.grid()[d],
-                    w,
-                    plan.table().degree(),
-                    fit_target,
-                )
-            });
-            let axes = [axes[0]?.0, axes[1]?.0, axes[2]?.0];
             (Kernels::Tables(Box::new(axes)), shading(r), None)
         }
         DepthCue::Linear { average, slope } => (
             Kernels::Jets(
-                Box::new(jet_axes(plan, dir, 1.0, 2)?),
+                Box::new(plan.jet_axes(dir, 1.0, 2)?),
                 JetMix::Linear { average, slope },
             ),
             None,
@@ -650,7 +633,7 @@ fn build_job(
             order,
         } => (
             Kernels::Jets(
-                Box::new(jet_axes(plan, dir, -r, order + 1)?),
+                Box::new(plan.jet_axes(dir, -r, order + 1)?),
                 JetMix::Taylor { r, order },
             ),
             None,
@@ -671,31 +654,6 @@ fn build_job(
             estimate,
         },
     ))
-}
-
-fn check(plan: &fvr_core::Plan, estimate: f64) -> Result<(), Error> {
-    if estimate > plan.tolerance() && !plan.best_effort() {
-        return Err(Error::ToleranceUnreachable {
-            requested: plan.tolerance(),
-            best: estimate,
-        });
-    }
-    Ok(())
-}
-
-/// The jet axes of a view, as fvr-core builds them: axis d carries `exp(e scale V_d x_d)`.
-fn jet_axes(
-    plan: &fvr_core::Plan,
-    dir: [f64; 3],
-    scale: f64,
-    len: usize,
-) -> Result<[JetAxis; 3], Error> {
-    let t = [0, 1, 2].map(|d| plan.jet_tables(d, scale * dir[d], len));
-    Ok([
-        JetAxis::new(t[0]?, len),
-        JetAxis::new(t[1]?, len),
-        JetAxis::new(t[2]?, len),
-    ])
 }
 
 /// Which stages a view runs (all, or one alone for the benchmarks).

@@ -472,6 +472,8 @@ pub struct FixedAxis<W> {
     l2: f64,
     /// The worst relative error of the weight codes (see [`FixedAxis::quantization`]).
     quantization: f64,
+    /// Its rms over the offsets (see [`FixedAxis::quantization_rms`]).
+    quantization_rms: f64,
     _w: core::marker::PhantomData<W>,
 }
 
@@ -539,6 +541,7 @@ impl<W: FixedWeight> FixedAxis<W> {
             l1: 0,
             l2: 0.0,
             quantization: 0.0,
+            quantization_rms: 0.0,
             _w: core::marker::PhantomData,
         };
         if bound == 0.0 {
@@ -600,20 +603,24 @@ impl<W: FixedWeight> FixedAxis<W> {
                 a[5] += er * er + ei * ei;
             }
         }
-        let (mut l2, mut worst) = (0.0f64, 0.0f64);
+        let (mut l2, mut worst, mut mean_sq) = (0.0f64, 0.0f64, 0.0f64);
         for a in &acc {
+            let mut here = 0.0f64;
             let sq: f64 = a[4] + a[5];
             l2 = l2.max(sq + 2.0 * libm::sqrt(a[4] * a[5]));
             let sum = a[2] * a[2] + a[3] * a[3];
             if sum > 0.0 {
-                worst = worst.max(libm::sqrt((a[0] * a[0] + a[1] * a[1]) / sum));
+                here = here.max(libm::sqrt((a[0] * a[0] + a[1] * a[1]) / sum));
             }
             if a[5] > 0.0 {
-                worst = worst.max(libm::sqrt(a[4] / a[5]));
+                here = here.max(libm::sqrt(a[4] / a[5]));
             }
+            worst = worst.max(here);
+            mean_sq += here * here / OFFSETS as f64;
         }
         axis.l2 = libm::sqrt(l2);
         axis.quantization = worst;
+        axis.quantization_rms = libm::sqrt(mean_sq);
         Ok(axis)
     }
 
@@ -669,6 +676,13 @@ impl<W: FixedWeight> FixedAxis<W> {
     /// rounding.
     pub fn quantization(&self) -> f64 {
         self.quantization
+    }
+
+    /// [`FixedAxis::quantization`] as the rms over the offsets instead of the worst: what an
+    /// axis whose offsets sweep the whole cell across the slice (an oblique view) adds, the
+    /// errors of the points' different offsets averaging in the image's L2 norm.
+    pub fn quantization_rms(&self) -> f64 {
+        self.quantization_rms
     }
 
     /// The weight of tap `t` at offset `u` (Q0.32) as f64 (for tests and reports).
