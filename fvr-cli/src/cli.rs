@@ -6,12 +6,12 @@
 //!
 //! The options every renderer shares live in [`RenderOpts`], flattened into `render` and
 //! `turntable`: among them [`LookOpts`] (depth cue, extinction, shading, transfer function),
-//! resolved into fvr-core's cue and light by [`crate::look`]. Options planned for later
-//! ([`PlannedOpts`]: precision, backends, threads) are parsed already, hidden from `--help`, and
-//! refused with a one-line error until they are implemented, so they land in one place.
+//! resolved into fvr-core's cue and light by [`crate::look`], and [`PlannedOpts`] (the engine:
+//! precision, backend, threads), whose combinations [`PlannedOpts::check`] decides.
 
 use crate::io::SampleType;
 use clap::{ArgGroup, Args, Parser, Subcommand, ValueEnum};
+pub use fvr_core::Precision;
 use std::path::PathBuf;
 
 const EXAMPLES: &str = "\
@@ -67,7 +67,8 @@ pub enum Command {
     #[command(after_help = DEMO_EXAMPLES)]
     Demo(DemoCmd),
     /// Time and measure K views spread over the sphere from one prepared spectrum (JSON with
-    /// --json); sweeps tolerances, backends, threads and N, and draws the speed-error curve
+    /// --json); sweeps tolerances, precisions, backends, threads and N, and draws the
+    /// speed-error curve
     #[command(after_help = BENCH_EXAMPLES)]
     Bench(BenchCmd),
 }
@@ -83,6 +84,7 @@ Examples:
   fvr render --scene sphere-plane:64 --view 0,0,-1 --extinction 0.094 --bits 16 --out sp.png
   fvr render --scene molecule:1hpv.pdb --view 1,1,0 --extinction 0.05 --out mol.png
   fvr render ct_head.nrrd --tf examples/ct_bone.tf --view 0,1,0 --light 0,-1,1 --out c.png
+  fvr render --phantom blobs --view 1,1,1 --precision q15 --cue exp --extinction 0.03 --out q.npy
 
 Depth cues weight each point by w(t), t = V.x its depth from the volume centre (voxels):
   none        w = 1, the X-ray projection
@@ -91,13 +93,20 @@ Depth cues weight each point by w(t), t = V.x its depth from the volume centre (
   taylor:N    w = the order-N Taylor polynomial of exp(-R t); taylor:0 is none
   linear      w = 1 - R t, or C_avg + C_cue t with --linear C_AVG,C_CUE (Totsuka-Levoy)
 --extinction alone means --cue exp. A .npy holds I(b) exactly, in the units of the volume;
-with --normalise it holds the paper's p / (1 - beta_final) instead.";
+with --normalise it holds the paper's p / (1 - beta_final) instead.
+
+--precision q31|q15 renders through fvr-core's fixed-point pipeline (what an FPU-less
+microcontroller runs): plain and exp cues, no --light, one thread; the image is converted to
+float32 for the output. Q31 adds nothing measurable to f32's error; Q15 holds about 16 bits
+(relative L2 errors of a few 1e-4) and halves the spectrum's memory.";
 
 const BENCH_EXAMPLES: &str = "\
 Examples:
   fvr bench --phantom blobs:128 --views 64 --tolerance 3e-4 --threads 2 --json
   fvr bench --phantom blobs:128 --sweep-tolerance 1e-2,1e-3,3e-4,1e-6 --svg curve.svg
   fvr bench --phantom blobs:64 --sweep-backend core,simd --sweep-threads 1,2
+  fvr bench --phantom blobs:64 --sweep-precision f32,q31,q15 --tolerance 1e-3
+  fvr bench --phantom blobs:64 --precision q15 --cue exp --extinction 0.03 --json
   fvr bench --phantom blobs --sweep-n 32,64,128,256 --tolerance 3e-4
   fvr bench --phantom blobs:128 --cue exp --extinction 0.0156 --tolerance 1e-6
   fvr bench ct_head.nrrd --views 16 --tolerance 1e-3
@@ -109,7 +118,9 @@ inverse 2D FFT + crop (one render call each, after one untimed warm-up view). er
 relative L2 error of view 0's slice values at random points (--reference-points, not on the
 Nyquist row or column) against a float64 brute-force DTFT of the exact model, which by
 Parseval estimates the image error; for the phantom error_closed_form compares the image with
-the blobs' closed form (plain and exp cues).";
+the blobs' closed form (plain and exp cues). The fixed-point precisions (q31, q15) plan with
+their roundoff floor (q15 cannot be asked for less than about 7e-4) and run on the core
+backend; in a sweep, a tolerance a precision cannot reach is skipped with a note.";
 
 const INFO_EXAMPLES: &str = "\
 Examples:
@@ -274,19 +285,23 @@ pub struct LookOpts {
     pub diffuse: Option<f64>,
 }
 
-/// Which implementation renders, on how many threads, in which arithmetic. The fixed-point
-/// precisions parse (another engineer's pipeline will land here) and are refused by
-/// [`PlannedOpts::refuse_unimplemented`] until they exist.
+/// Which implementation renders, on how many threads, in which arithmetic; checked by
+/// [`PlannedOpts::check`]. fvr-simd renders in f32 only, so the fixed-point precisions run on
+/// the core backend: chosen automatically when `--backend` is not given, refused when
+/// `--backend simd` is.
 #[derive(Args, Debug, Clone)]
 #[command(next_help_heading = "Engine")]
 pub struct PlannedOpts {
-    /// Arithmetic of the renderer (only f32 so far; q31 and q15 are planned)
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    /// Arithmetic of the renderer: f32 (floating point), or q31 / q15, fvr-core's fixed-point
+    /// pipeline (integer only per sample, block floating point; Q15 halves the spectrum's
+    /// memory). Fixed point renders --cue none and exp without --light, on the core backend
+    #[arg(long, value_name = "f32|q31|q15", default_value = "f32", value_parser = parse_precision)]
     pub precision: Precision,
-    /// Which implementation renders: simd (fvr-simd: SIMD and threads) or core (fvr-core: the
-    /// scalar reference, one thread)
-    #[arg(long, value_enum, default_value_t = Backend::Simd)]
-    pub backend: Backend,
+    /// Which implementation renders: simd (fvr-simd: SIMD and threads, f32 only) or core
+    /// (fvr-core: the scalar reference and the fixed-point pipeline, one thread) [default: simd
+    /// for f32, core for q31 and q15]
+    #[arg(long, value_enum)]
+    pub backend: Option<Backend>,
     /// Worker threads of the simd backend [default: the available cores]
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
@@ -312,6 +327,10 @@ pub struct RenderCmd {
 pub struct InfoCmd {
     #[command(flatten)]
     pub input: InputArgs,
+    /// The sample format whose memory is reported (f32, q31, q15); the other two are listed
+    /// beside it
+    #[arg(long, value_name = "f32|q31|q15", default_value = "f32", value_parser = parse_precision)]
+    pub precision: Precision,
 }
 
 #[derive(Args, Debug)]
@@ -422,6 +441,16 @@ pub struct BenchCmd {
         help_heading = "Bench"
     )]
     pub sweep_backend: Vec<Backend>,
+    /// Sweep the precision (f32, q31, q15): one run shows their speed and error side by side
+    /// (the fixed-point precisions run on the core backend)
+    #[arg(
+        long,
+        value_name = "P,..",
+        value_delimiter = ',',
+        value_parser = parse_precision,
+        help_heading = "Bench"
+    )]
+    pub sweep_precision: Vec<Precision>,
     /// Sweep the thread count (simd backend)
     #[arg(
         long,
@@ -506,13 +535,6 @@ pub enum Cue {
     Taylor(u32),
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Precision {
-    F32,
-    Q31,
-    Q15,
-}
-
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
@@ -521,23 +543,52 @@ pub enum Backend {
 }
 
 impl PlannedOpts {
-    /// Refuses what is not implemented (fixed-point precisions) or contradictory (threads for
-    /// the one-thread core backend, zero threads).
-    pub fn refuse_unimplemented(&self) -> Result<(), String> {
-        if self.precision != Precision::F32 {
-            return Err(format!(
-                "--precision {} is not implemented yet",
-                self.precision.to_possible_value().unwrap().get_name()
-            ));
+    /// Refuses contradictory engine options: a fixed-point precision with `--backend simd` (fvr-simd
+    /// is f32 only) or with more than one thread (the core backend has one), threads for the
+    /// core backend, zero threads.
+    pub fn check(&self) -> Result<(), String> {
+        let p = self.precision;
+        if p.is_fixed() {
+            if self.backend == Some(Backend::Simd) {
+                return Err(format!(
+                    "--backend simd: fvr-simd renders in f32 only; --precision {p} runs on the \
+                     core backend (leave --backend out, or give --backend core)"
+                ));
+            }
+            match self.threads {
+                Some(0) => {}
+                Some(t) if t > 1 => {
+                    return Err(format!(
+                        "--threads {t}: --precision {p} renders on one thread (the core \
+                         backend); leave --threads out, or use --precision f32"
+                    ))
+                }
+                _ => {}
+            }
         }
-        check_threads(self.backend, self.threads)
+        check_threads(self.backend(), self.threads)
+    }
+
+    /// The backend that renders: the one given, else core for the fixed-point precisions and
+    /// simd for f32.
+    pub fn backend(&self) -> Backend {
+        self.backend.unwrap_or(default_backend(self.precision))
+    }
+
+    /// Where [`PlannedOpts::backend`] comes from, for the report.
+    pub fn backend_from(&self) -> &'static str {
+        match (self.backend, self.precision.is_fixed()) {
+            (Some(_), _) => "--backend",
+            (None, true) => "automatic: fvr-simd is f32 only",
+            (None, false) => "default",
+        }
     }
 
     /// fvr-core in f32 (the reference `fvr demo` renders with).
     pub fn core() -> PlannedOpts {
         PlannedOpts {
             precision: Precision::F32,
-            backend: Backend::Core,
+            backend: Some(Backend::Core),
             threads: None,
         }
     }
@@ -545,7 +596,16 @@ impl PlannedOpts {
     /// Threads the backend runs on: the simd backend's `--threads` (default: the available
     /// cores), 1 for the core backend.
     pub fn thread_count(&self) -> usize {
-        thread_count(self.backend, self.threads)
+        thread_count(self.backend(), self.threads)
+    }
+}
+
+/// The backend a precision renders on when `--backend` is not given.
+pub fn default_backend(precision: Precision) -> Backend {
+    if precision.is_fixed() {
+        Backend::Core
+    } else {
+        Backend::Simd
     }
 }
 
@@ -667,6 +727,11 @@ fn parse_dims(s: &str) -> Result<[usize; 3], String> {
         return Err("every size must be at least 1".into());
     }
     Ok(d)
+}
+
+/// `f32`, `q31` or `q15` (any case), as fvr-core parses it.
+pub fn parse_precision(s: &str) -> Result<Precision, String> {
+    Precision::parse(s).ok_or_else(|| format!("{s:?}: expected f32, q31 or q15"))
 }
 
 fn parse_sample_type(s: &str) -> Result<SampleType, String> {
@@ -818,5 +883,35 @@ mod tests {
             assert!(parse_extinction(bad).is_err(), "{bad}");
         }
         assert_eq!(fmt_vec([0.0, -1.5, 2.0]), "0,-1.5,2");
+        assert_eq!(parse_precision("Q15").unwrap(), Precision::Q15);
+        assert_eq!(parse_precision("f32").unwrap(), Precision::F32);
+        assert!(parse_precision("q7").is_err());
+    }
+
+    #[test]
+    fn engine_rules() {
+        let o = |p, b, t| PlannedOpts {
+            precision: p,
+            backend: b,
+            threads: t,
+        };
+        use Precision::*;
+        assert_eq!(o(F32, None, None).backend(), Backend::Simd);
+        assert_eq!(o(Q15, None, None).backend(), Backend::Core);
+        assert_eq!(o(Q31, None, None).backend(), Backend::Core);
+        assert_eq!(o(Q31, None, Some(4)).thread_count(), 1);
+        assert!(o(Q15, None, None).check().is_ok());
+        assert!(o(Q15, None, Some(1)).check().is_ok());
+        assert!(o(Q15, Some(Backend::Core), None).check().is_ok());
+        let e = o(Q15, Some(Backend::Simd), None).check().unwrap_err();
+        assert!(
+            e.contains("--backend simd") && e.contains("f32 only"),
+            "{e}"
+        );
+        let e = o(Q31, None, Some(2)).check().unwrap_err();
+        assert!(e.contains("--threads 2") && e.contains("q31"), "{e}");
+        assert!(o(Q31, None, Some(0)).check().is_err());
+        assert!(o(F32, Some(Backend::Core), Some(2)).check().is_err());
+        assert!(o(F32, None, Some(2)).check().is_ok());
     }
 }

@@ -15,11 +15,13 @@ use crate::look::Look;
 use crate::progress::Progress;
 use crate::spacing::{to_isotropic, Resampling};
 use fvr_core::colour::TransferFunction;
+use fvr_core::fixed::{Q15, Q31};
 use fvr_core::phantom::{demo_blobs, sample, Blob, DEMO_BLOBS};
 use fvr_core::{
     Background, Error, Frame, FrameReport, KernelChoice, KernelFamily, Plan, PlanRequest, Spectrum,
     SpectrumMeta,
 };
+use fvr_core::{DepthCue, Format, Precision, Sample};
 use num_complex::Complex32;
 use std::path::Path;
 use std::time::Instant;
@@ -305,9 +307,8 @@ pub fn plan_request(opts: &RenderOpts, look: &Look) -> Result<PlanRequest, Failu
             }
         )));
     }
-    opts.planned
-        .refuse_unimplemented()
-        .map_err(Failure::usage)?;
+    opts.planned.check().map_err(Failure::usage)?;
+    check_fixed(opts.planned.precision, look)?;
     Ok(PlanRequest {
         tolerance: eps,
         sigma,
@@ -318,9 +319,64 @@ pub fn plan_request(opts: &RenderOpts, look: &Look) -> Result<PlanRequest, Failu
     })
 }
 
-/// Plans for `dims`, with errors in terms of the command line.
-pub fn plan(dims: [usize; 3], req: &PlanRequest) -> Result<Plan, Failure> {
-    Plan::new(dims, req).map_err(|e| match e {
+/// Refuses what fixed point does not render (before any file is read): cues other than none
+/// and exp, and shading.
+pub fn check_fixed(precision: Precision, look: &Look) -> Result<(), Failure> {
+    if !precision.is_fixed() {
+        return Ok(());
+    }
+    if look.light.is_some() {
+        return Err(Failure::usage(format!(
+            "--light: shading is not available in fixed point (--precision {precision}); use \
+             --precision f32"
+        )));
+    }
+    match look.cue {
+        DepthCue::None | DepthCue::Exponential { .. } => Ok(()),
+        _ => Err(Failure::usage(format!(
+            "--cue {}: fixed point (--precision {precision}) renders --cue none and exp only; \
+             use --precision f32 for this cue",
+            look.name()
+        ))),
+    }
+}
+
+/// Plans for `dims` in `precision` (`Plan::new_as`: the kernel leaves room for the format's
+/// roundoff floor), with errors in terms of the command line.
+pub fn plan(dims: [usize; 3], req: &PlanRequest, precision: Precision) -> Result<Plan, Failure> {
+    Plan::new_as(dims, req, precision).map_err(|e| plan_failure(dims, req, precision, e))
+}
+
+/// A planner error in terms of the command line.
+pub fn plan_failure(
+    dims: [usize; 3],
+    req: &PlanRequest,
+    precision: Precision,
+    e: Error,
+) -> Failure {
+    let floor = fvr_core::plan::floor_of(precision);
+    match e {
+        Error::ToleranceUnreachable { requested, best }
+            if precision.is_fixed() && requested < floor =>
+        {
+            // A cued plan's best can be a per-axis figure below the floor: quote it only when
+            // it says more than the floor does.
+            let best = if best > 1.05 * floor {
+                format!(", the best estimate {best:.1e}")
+            } else {
+                String::new()
+            };
+            let other = if precision == Precision::Q15 {
+                "q31"
+            } else {
+                "f32"
+            };
+            Failure::usage(format!(
+                "--tolerance {requested:e} cannot be reached in {precision}: its roundoff floor \
+                 is {floor:.0e}{best}; raise the tolerance, use --precision {other}, or pass \
+                 --best-effort to accept that"
+            ))
+        }
         Error::ToleranceUnreachable { requested, best } if req.max_extinction > 0.0 => {
             let r = req.max_extinction;
             let n = dims.iter().copied().max().unwrap_or(1) as f64;
@@ -334,14 +390,14 @@ pub fn plan(dims: [usize; 3], req: &PlanRequest) -> Result<Plan, Failure> {
             };
             Failure::usage(format!(
                 "--extinction {r}: R N = {:.3} is too strong an exponential cue for \
-                 --tolerance {requested:e} with this kernel and sigma{best}; lower R, raise \
-                 the tolerance, or pass --best-effort",
+                 --tolerance {requested:e} in {precision} with this kernel and sigma{best}; \
+                 lower R, raise the tolerance, or pass --best-effort",
                 r * n
             ))
         }
         Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
-            "--tolerance {requested:e} cannot be reached in f32 with this kernel and sigma \
-             (the best estimate is {best:.1e}); pass --best-effort to accept that"
+            "--tolerance {requested:e} cannot be reached in {precision} with this kernel and \
+             sigma (the best estimate is {best:.1e}); pass --best-effort to accept that"
         )),
         Error::GridTooLarge { needed, max } => {
             let [nx, ny, nz] = dims;
@@ -351,7 +407,7 @@ pub fn plan(dims: [usize; 3], req: &PlanRequest) -> Result<Plan, Failure> {
             ))
         }
         e => Failure::core("plan", e),
-    })
+    }
 }
 
 /// The core's background choice.
@@ -380,47 +436,124 @@ pub fn prepare(
     Ok((spectrum, meta))
 }
 
-/// Prepares one spectrum per emission volume with the chosen backend (for fvr-core one
-/// scratch serves them all; each volume is freed once its spectrum exists). Returns the
-/// spectra and the backgrounds split off.
+/// One prepared spectrum of format `S`: its data and what rebuilds the [`Spectrum`].
+pub type Owned<S> = (Vec<<S as Sample>::Spec>, SpectrumMeta);
+
+/// Prepared spectra of one plan (one per emission volume), in the format of `--precision`.
+pub enum Prepared {
+    F32(Vec<Owned<f32>>),
+    Q31(Vec<Owned<Q31>>),
+    Q15(Vec<Owned<Q15>>),
+}
+
+impl Prepared {
+    /// The background split off each spectrum.
+    pub fn backgrounds(&self) -> Vec<f32> {
+        match self {
+            Prepared::F32(v) => v.iter().map(|p| p.1.background).collect(),
+            Prepared::Q31(v) => v.iter().map(|p| p.1.background).collect(),
+            Prepared::Q15(v) => v.iter().map(|p| p.1.background).collect(),
+        }
+    }
+
+    /// Spectra held.
+    pub fn len(&self) -> usize {
+        match self {
+            Prepared::F32(v) => v.len(),
+            Prepared::Q31(v) => v.len(),
+            Prepared::Q15(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The precision the spectra are in.
+    pub fn precision(&self) -> Precision {
+        match self {
+            Prepared::F32(_) => Precision::F32,
+            Prepared::Q31(_) => Precision::Q31,
+            Prepared::Q15(_) => Precision::Q15,
+        }
+    }
+}
+
+/// Prepares one spectrum per emission volume in the chosen precision with the chosen backend
+/// (for fvr-core one scratch serves them all; each volume is freed once its spectrum exists).
 pub fn prepare_all(
     plan: &Plan,
     volumes: Vec<Vec<f32>>,
     bg: Background,
     progress: Progress,
     engine: &PlannedOpts,
-) -> Result<Vec<(Vec<Complex32>, SpectrumMeta)>, Failure> {
-    let zero = Complex32::new(0.0, 0.0);
+) -> Result<Prepared, Failure> {
     let k = volumes.len();
-    if engine.backend == Backend::Simd {
+    let what = |i: usize| {
+        if k == 1 {
+            "preparing the spectrum (3D FFT)".to_string()
+        } else {
+            format!("preparing spectrum {} of {k} (3D FFT)", i + 1)
+        }
+    };
+    match engine.precision {
+        Precision::Q31 => {
+            return Ok(Prepared::Q31(prepare_core::<Q31>(
+                plan, volumes, bg, progress,
+            )?))
+        }
+        Precision::Q15 => {
+            return Ok(Prepared::Q15(prepare_core::<Q15>(
+                plan, volumes, bg, progress,
+            )?))
+        }
+        Precision::F32 => {}
+    }
+    if engine.backend() == Backend::Simd {
         let threads = engine.thread_count();
         let mut out = Vec::with_capacity(k);
         for (i, data) in volumes.into_iter().enumerate() {
-            let what = if k == 1 {
-                "preparing the spectrum (3D FFT)".to_string()
-            } else {
-                format!("preparing spectrum {} of {k} (3D FFT)", i + 1)
-            };
-            let stage = progress.spinner(&what);
+            let stage = progress.spinner(&what(i));
             let s = fvr_simd::prepare(plan, &data, bg, threads)
                 .map_err(|e| Failure::core("prepare", e))?;
             stage.finish();
             drop(data);
             out.push(s.into_parts());
         }
-        return Ok(out);
+        return Ok(Prepared::F32(out));
     }
-    let mut scratch = buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
+    Ok(Prepared::F32(prepare_core::<f32>(
+        plan, volumes, bg, progress,
+    )?))
+}
+
+/// fvr-core's `prepare_as` in the format `S`, one spectrum per volume, one scratch for all.
+pub fn prepare_core<S: Sample>(
+    plan: &Plan,
+    volumes: Vec<Vec<f32>>,
+    bg: Background,
+    progress: Progress,
+) -> Result<Vec<Owned<S>>, Failure> {
+    let k = volumes.len();
+    let mut scratch = buffer(
+        plan.prepare_scratch_len_as(S::PRECISION),
+        S::SPEC_ZERO,
+        "prepare scratch",
+    )?;
     let mut out = Vec::with_capacity(k);
     for (i, data) in volumes.into_iter().enumerate() {
-        let mut spectrum = buffer(plan.spectrum_len(), zero, "spectrum")?;
+        let mut spectrum = buffer(plan.spectrum_len(), S::SPEC_ZERO, "spectrum")?;
         let what = if k == 1 {
-            "preparing the spectrum (3D FFT)".to_string()
+            format!("preparing the spectrum (3D FFT, {})", S::PRECISION)
         } else {
-            format!("preparing spectrum {} of {k} (3D FFT)", i + 1)
+            format!(
+                "preparing spectrum {} of {k} (3D FFT, {})",
+                i + 1,
+                S::PRECISION
+            )
         };
         let stage = progress.spinner(&what);
-        let meta = fvr_core::prepare(plan, &data, bg, &mut spectrum, &mut scratch)
+        let meta = fvr_core::prepare_as::<S, f32>(plan, &data, bg, &mut spectrum, &mut scratch)
             .map_err(|e| Failure::core("prepare", e))?
             .meta();
         stage.finish();
@@ -431,61 +564,158 @@ pub fn prepare_all(
 }
 
 /// Views of prepared spectra for the renderer.
-pub fn spectra<'a>(
+pub fn spectra<'a, S: Sample>(
     plan: &'a Plan,
-    prepared: &'a [(Vec<Complex32>, SpectrumMeta)],
-) -> Result<Vec<Spectrum<'a>>, Failure> {
+    prepared: &'a [Owned<S>],
+) -> Result<Vec<Spectrum<'a, S>>, Failure> {
     prepared
         .iter()
         .map(|(s, m)| Spectrum::from_meta(plan, s, *m).map_err(|e| Failure::core("spectrum", e)))
         .collect()
 }
 
-/// The renderer of a command: fvr-core's (one thread, a workspace) or fvr-simd's (its own
-/// per-thread workspaces, the channels sharing the per-view kernels and per-point setup).
+/// The renderer of a command over its prepared spectra: fvr-core's (one thread, a
+/// workspace; f32 or fixed point) or fvr-simd's (its own per-thread workspaces, the channels
+/// sharing the per-view kernels and per-point setup).
 pub enum Engine<'a> {
-    /// fvr-core's `render_channels`.
+    /// fvr-core's `render_channels` in f32.
     Core {
+        spectra: Vec<Spectrum<'a>>,
         /// The workspace of the largest view.
         workspace: Vec<Complex32>,
     },
     /// fvr-simd's renderer over all channels.
-    Simd(Box<fvr_simd::Renderer<'a>>),
+    Simd {
+        spectra: Vec<Spectrum<'a>>,
+        renderer: Box<fvr_simd::Renderer<'a>>,
+    },
+    /// fvr-core's fixed-point `render_channels_as` in Q31.
+    Q31(Fixed<'a, Q31>),
+    /// The same in Q15.
+    Q15(Fixed<'a, Q15>),
 }
 
-impl<'a> Engine<'a> {
-    /// The engine `opts` asks for over `spectra`; `workspace` is the core backend's need.
-    pub fn new(
-        opts: &PlannedOpts,
-        spectra: &[Spectrum<'a>],
+/// fvr-core's fixed-point renderer: spectra, workspace and pixel codes of format `S`.
+pub struct Fixed<'a, S: Format> {
+    pub spectra: Vec<Spectrum<'a, S>>,
+    workspace: Vec<S::Work>,
+    pixels: Vec<Vec<S::Pixel>>,
+    exponents: Vec<i32>,
+}
+
+impl<'a, S: Format> Fixed<'a, S> {
+    fn new(
+        plan: &'a Plan,
+        prepared: &'a [Owned<S>],
         workspace: usize,
-    ) -> Result<Engine<'a>, Failure> {
-        Ok(match opts.backend {
-            Backend::Core => Engine::Core {
-                workspace: buffer(workspace, Complex32::new(0.0, 0.0), "workspace")?,
-            },
-            Backend::Simd => Engine::Simd(Box::new(
-                fvr_simd::Renderer::channels(spectra.iter().copied(), opts.thread_count())
-                    .map_err(|e| Failure::core("renderer", e))?,
-            )),
+        image: usize,
+    ) -> Result<Self, Failure> {
+        let spectra = spectra::<S>(plan, prepared)?;
+        let mut pixels = Vec::with_capacity(spectra.len());
+        for _ in 0..spectra.len() {
+            pixels.push(buffer(image, S::PIXEL_ZERO, "image")?);
+        }
+        Ok(Fixed {
+            workspace: buffer(workspace, S::WORK_ZERO, "workspace")?,
+            exponents: vec![0; spectra.len()],
+            spectra,
+            pixels,
         })
     }
 
-    /// Renders `frame` of every spectrum into `views`.
+    /// Renders the frame's pixel codes, then converts them with their block exponents.
+    fn render(&mut self, frame: &Frame, views: &mut [&mut [f32]]) -> Result<FrameReport, Error> {
+        let n = frame.size.width * frame.size.height;
+        if self.pixels.iter().any(|p| p.len() < n) {
+            return Err(Error::BufferSize {
+                buffer: fvr_core::error::Buffer::Image,
+                needed: n,
+                got: self.pixels.iter().map(Vec::len).min().unwrap_or(0),
+            });
+        }
+        let refs: Vec<&Spectrum<S>> = self.spectra.iter().collect();
+        let mut px: Vec<&mut [S::Pixel]> = self.pixels.iter_mut().map(|p| &mut p[..n]).collect();
+        let report = fvr_core::render_channels_as::<S>(
+            &refs,
+            frame,
+            &mut px,
+            &mut self.exponents,
+            &mut self.workspace,
+        )?;
+        for ((p, e), v) in self
+            .pixels
+            .iter()
+            .zip(&self.exponents)
+            .zip(views.iter_mut())
+        {
+            fvr_core::pixels_to_f32::<S>(&p[..n], *e, &mut v[..n]);
+        }
+        Ok(report)
+    }
+}
+
+impl<'a> Engine<'a> {
+    /// The engine `opts` asks for over the `prepared` spectra of `plan`; `workspace` is the
+    /// core backend's need (in the precision's elements), `image` the pixels of the largest
+    /// frame.
+    pub fn new(
+        opts: &PlannedOpts,
+        plan: &'a Plan,
+        prepared: &'a Prepared,
+        workspace: usize,
+        image: usize,
+    ) -> Result<Engine<'a>, Failure> {
+        Ok(match prepared {
+            Prepared::Q31(p) => Engine::Q31(Fixed::new(plan, p, workspace, image)?),
+            Prepared::Q15(p) => Engine::Q15(Fixed::new(plan, p, workspace, image)?),
+            Prepared::F32(p) => {
+                let spectra = spectra::<f32>(plan, p)?;
+                match opts.backend() {
+                    Backend::Core => Engine::Core {
+                        spectra,
+                        workspace: buffer(workspace, Complex32::new(0.0, 0.0), "workspace")?,
+                    },
+                    Backend::Simd => {
+                        let renderer = fvr_simd::Renderer::channels(
+                            spectra.iter().copied(),
+                            opts.thread_count(),
+                        )
+                        .map_err(|e| Failure::core("renderer", e))?;
+                        Engine::Simd {
+                            spectra,
+                            renderer: Box::new(renderer),
+                        }
+                    }
+                }
+            }
+        })
+    }
+
+    /// The plan the spectra were prepared with.
+    pub fn dims(&self) -> [usize; 3] {
+        match self {
+            Engine::Core { spectra, .. } | Engine::Simd { spectra, .. } => spectra[0].plan().dims(),
+            Engine::Q31(f) => f.spectra[0].plan().dims(),
+            Engine::Q15(f) => f.spectra[0].plan().dims(),
+        }
+    }
+
+    /// Renders `frame` of every spectrum into `views` (f32 pixels, one image per spectrum).
     pub fn render(
         &mut self,
-        spectra: &[Spectrum],
         frame: &Frame,
         views: &mut [&mut [f32]],
     ) -> Result<FrameReport, Error> {
         match self {
-            Engine::Core { workspace } => fvr_core::render_channels(
+            Engine::Core { spectra, workspace } => fvr_core::render_channels(
                 &spectra.iter().collect::<Vec<_>>(),
                 frame,
                 views,
                 workspace,
             ),
-            Engine::Simd(r) => r.render_channels(frame, views),
+            Engine::Simd { renderer, .. } => renderer.render_channels(frame, views),
+            Engine::Q31(f) => f.render(frame, views),
+            Engine::Q15(f) => f.render(frame, views),
         }
     }
 }
@@ -493,30 +723,27 @@ impl<'a> Engine<'a> {
 /// Renders one frame of every spectrum into `images` (one per spectrum, each at least
 /// width x height), then applies `--normalise`.
 pub fn render_frame(
-    spectra: &[Spectrum],
     frame: &Frame,
     look: &Look,
     images: &mut [Vec<f32>],
     engine: &mut Engine,
 ) -> Result<FrameReport, Failure> {
     let mut views: Vec<&mut [f32]> = images.iter_mut().map(|i| i.as_mut_slice()).collect();
-    let report = engine
-        .render(spectra, frame, &mut views)
-        .map_err(|e| match e {
-            Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
-                "--extinction {}: this view's estimated error {best:.1e} misses --tolerance \
+    let report = engine.render(frame, &mut views).map_err(|e| match e {
+        Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
+            "--extinction {}: this view's estimated error {best:.1e} misses --tolerance \
              {requested:e}; lower R, raise the tolerance, or pass --best-effort",
-                frame.cue.extinction()
-            )),
-            Error::ImageOverflow { row, col } => Failure::usage(format!(
-                "--extinction {}: pixel (row {row}, column {col}) overflows f32 (exp(-R t) in \
+            frame.cue.extinction()
+        )),
+        Error::ImageOverflow { row, col } => Failure::usage(format!(
+            "--extinction {}: pixel (row {row}, column {col}) overflows f32 (exp(-R t) in \
              front of the centre); lower R",
-                frame.cue.extinction()
-            )),
-            e => Failure::core("render", e),
-        })?;
+            frame.cue.extinction()
+        )),
+        e => Failure::core("render", e),
+    })?;
     if let Some(r) = look.normalise {
-        let dims = spectra[0].plan().dims();
+        let dims = engine.dims();
         for image in images.iter_mut() {
             fvr_core::cue::paper_normalise(&report.camera, dims, r, image)
                 .map_err(|e| Failure::core("--normalise", e))?;

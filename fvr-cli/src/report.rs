@@ -51,6 +51,9 @@ impl InputReport {
 
 #[derive(Serialize, Debug, Clone)]
 pub struct PlanReport {
+    /// The sample format planned for (`f32`, `q31`, `q15`): its roundoff floor is in the
+    /// estimate, and the kernel was chosen to leave room for it.
+    pub precision: &'static str,
     pub kernel: &'static str,
     pub width: usize,
     pub beta: f64,
@@ -59,6 +62,7 @@ pub struct PlanReport {
     pub grid: [usize; 3],
     pub estimated_error: f64,
     pub kernel_error: f64,
+    /// The precision's roundoff floor.
     pub roundoff_error: f64,
     pub tolerance: f64,
     /// The strongest exponential cue (R per voxel) the kernel was chosen for.
@@ -73,6 +77,7 @@ impl PlanReport {
         let k = plan.kernel();
         let e = plan.estimate();
         PlanReport {
+            precision: plan.precision().name(),
             kernel: k.family.name(),
             width: k.width,
             beta: k.beta,
@@ -155,8 +160,11 @@ pub struct CueReport {
     /// Taps per axis (x, y, z) of the view's interpolation weights (for a turntable, the
     /// largest over frames).
     pub widths: [usize; 3],
-    /// fvr-core's estimated relative L2 error of the view (for a turntable, the largest).
+    /// fvr-core's estimated relative L2 error of the view (for a turntable, the largest); in
+    /// fixed point, the kernel's and the roundoff of every rounding made, a posteriori.
     pub estimate: f64,
+    /// The precision rendered in.
+    pub precision: &'static str,
     /// What the estimate covers, when it is not simply this view's.
     pub estimate_note: Option<&'static str>,
 }
@@ -215,6 +223,7 @@ impl CueReport {
             }),
             widths,
             estimate: frame.estimate,
+            precision: plan.precision().name(),
             estimate_note,
         })
     }
@@ -287,21 +296,25 @@ pub struct OutputReport {
     pub image_max: f32,
 }
 
-/// Which implementation rendered, on how many threads.
+/// Which implementation rendered, on how many threads, in which arithmetic.
 #[derive(Serialize, Debug, Clone)]
 pub struct EngineReport {
     /// `core` (fvr-core, scalar) or `simd` (fvr-simd).
     pub backend: crate::cli::Backend,
+    /// `--backend`, `default`, or why it was chosen.
+    pub backend_from: &'static str,
     pub threads: usize,
+    /// `f32`, `q31` or `q15`.
     pub precision: &'static str,
 }
 
 impl EngineReport {
     pub fn new(o: &crate::cli::PlannedOpts) -> Self {
         EngineReport {
-            backend: o.backend,
+            backend: o.backend(),
+            backend_from: o.backend_from(),
             threads: o.thread_count(),
-            precision: "f32",
+            precision: o.precision.name(),
         }
     }
 }
@@ -349,7 +362,18 @@ pub struct InfoReport {
 pub struct InfoMemory {
     pub tolerance: f64,
     pub image_size: [usize; 2],
+    /// The precision `plan` and `memory` are for (`--precision`).
+    pub precision: &'static str,
     pub plan: PlanReport,
+    pub memory: MemoryReport,
+    /// The same buffers in every precision (f32, q31, q15).
+    pub by_precision: Vec<PrecisionMemory>,
+}
+
+/// The memory of one precision.
+#[derive(Serialize, Debug, Clone)]
+pub struct PrecisionMemory {
+    pub precision: &'static str,
     pub memory: MemoryReport,
 }
 
@@ -482,7 +506,8 @@ fn plan_lines(out: &mut String, p: &PlanReport) {
         out,
         "plan",
         format!(
-            "kernel {} w={}{beta}, sigma {:.2}, grid {}{bg}",
+            "{}: kernel {} w={}{beta}, sigma {:.2}, grid {}{bg}",
+            p.precision,
             p.kernel,
             p.width,
             p.sigma,
@@ -493,8 +518,8 @@ fn plan_lines(out: &mut String, p: &PlanReport) {
         out,
         "",
         format!(
-            "estimated error {:.1e} (kernel {:.1e}, f32 {:.1e}; tolerance {:.0e})",
-            p.estimated_error, p.kernel_error, p.roundoff_error, p.tolerance
+            "estimated error {:.1e} (kernel {:.1e}, {} roundoff {:.1e}; tolerance {:.0e})",
+            p.estimated_error, p.kernel_error, p.precision, p.roundoff_error, p.tolerance
         ),
     );
 }
@@ -510,8 +535,8 @@ fn cue_lines(out: &mut String, c: &CueReport) {
     line(out, "cue", text);
     let w = c.widths;
     let mut text = format!(
-        "widths {}x{}x{} taps, estimated error of the view {:.1e}",
-        w[0], w[1], w[2], c.estimate
+        "widths {}x{}x{} taps, estimated error of the view {:.1e} in {}",
+        w[0], w[1], w[2], c.estimate, c.precision
     );
     if let Some(n) = c.estimate_note {
         text.push_str(&format!(" ({n})"));
@@ -580,18 +605,29 @@ fn memory_line(out: &mut String, m: &MemoryReport) {
 }
 
 fn engine_line(out: &mut String, e: &EngineReport) {
+    let fixed = e.precision != "f32";
     let what = match e.backend {
+        crate::cli::Backend::Core if fixed => "fvr-core (fixed point)",
         crate::cli::Backend::Core => "fvr-core (scalar reference)",
         crate::cli::Backend::Simd => "fvr-simd (SIMD)",
+    };
+    let from = match e.backend_from {
+        "--backend" | "default" => String::new(),
+        why => format!(" ({why})"),
     };
     line(
         out,
         "engine",
         format!(
-            "{what}, {} thread{}, {}",
+            "{what}{from}, {} thread{}, {}{}",
             e.threads,
             if e.threads == 1 { "" } else { "s" },
-            e.precision
+            e.precision,
+            if fixed {
+                " (integer only per sample, block floating point)"
+            } else {
+                ""
+            }
         ),
     );
 }
@@ -729,6 +765,20 @@ impl Report for InfoReport {
                 );
             plan_lines(&mut out, &m.plan);
             memory_line(&mut out, &m.memory);
+            let others: Vec<String> = m
+                .by_precision
+                .iter()
+                .map(|p| {
+                    format!(
+                        "{} {} (spectrum {}, workspace {})",
+                        p.precision,
+                        bytes(p.memory.total_bytes),
+                        bytes(p.memory.spectrum_bytes),
+                        bytes(p.memory.workspace_bytes)
+                    )
+                })
+                .collect();
+            line(&mut out, "", format!("by precision: {}", others.join("; ")));
         }
         if let Some(e) = &self.render_error {
             line(&mut out, "render", format!("the default plan fails: {e}"));

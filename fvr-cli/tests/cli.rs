@@ -475,10 +475,10 @@ fn help_and_planned_options() {
     ] {
         assert!(r.stdout.contains(key), "{key}");
     }
-    // The fixed-point precisions parse, and are refused with one line until implemented;
-    // contradictory engine options likewise.
+    // Contradictory engine options are refused with one line (tests/precision.rs has the
+    // fixed-point ones in full).
     for (extra, why) in [
-        ("--precision=q15", "not implemented yet"),
+        ("--precision=q15 --backend=simd", "f32 only"),
         ("--threads=0", "at least 1"),
         ("--backend=core --threads=2", "one thread"),
     ] {

@@ -1,11 +1,14 @@
 //! `fvr bench`: per-view time and accuracy of the renderer, as the peer benchmark measures them.
 //!
-//! One configuration = (N, tolerance, backend, threads). For each: plan, prepare (timed
+//! One configuration = (N, tolerance, precision, backend, threads). For each: plan (in the
+//! precision: `Plan::new_as`), prepare (timed
 //! `--prepare-reps` times, median), then K Fibonacci views (the peer script's formula)
 //! rendered one render call each after an untimed warm-up (`ms_per_view` is the median over
 //! the views of slice + inverse 2D FFT + crop), and the error of view 0:
 //!
-//! - `error`: relative L2 of view 0's slice values at random points of the half plane
+//! - `error`: relative L2 of view 0's slice values at random points of the half plane (for
+//!   fixed point the slice codes of `fvr_core::slice::extract_fixed` times their block
+//!   exponent, with the Q weight tables the fixed-point renderer uses)
 //!   (Hermitian weights, not on the Nyquist row or column) against a float64 brute-force DTFT
 //!   of the exact model `sum_x (q_x - c) w(V.x) exp(-2 pi i k.x)` (times the shading
 //!   multiplier with a light): by Parseval that estimates the image's error. The reference
@@ -16,13 +19,18 @@
 //! Sweeps multiply the configurations; `--svg` draws ms per view against error.
 
 use super::Global;
-use crate::cli::{Backend, BenchCmd, Phantom};
+use crate::cli::{default_backend, Backend, BenchCmd, Phantom, PlannedOpts};
 use crate::failure::Failure;
 use crate::look::{self, Look};
-use crate::pipeline::{self, Source};
+use crate::pipeline::{self, Engine, Prepared, Source};
 use crate::report::{num, Report};
+use fvr_core::fixed::{CQ31, Q15, Q31};
+use fvr_core::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
 use fvr_core::phantom::closed_form_image;
-use fvr_core::{Camera, DepthCue, Frame, ImageSize, Plan, Spectrum, SpectrumMeta, View};
+use fvr_core::slice::Weight;
+use fvr_core::{
+    Camera, DepthCue, Error, Frame, ImageSize, Plan, Precision, Sample, Spectrum, View,
+};
 use num_complex::{Complex32, Complex64};
 use serde::Serialize;
 use std::time::Instant;
@@ -33,6 +41,8 @@ pub struct BenchResult {
     pub n: usize,
     pub dims: [usize; 3],
     pub tolerance: f64,
+    /// `f32`, `q31` or `q15` (the plan is made for it, `Plan::new_as`).
+    pub precision: &'static str,
     pub backend: Backend,
     pub threads: usize,
     pub kernel: &'static str,
@@ -52,7 +62,9 @@ pub struct BenchResult {
     pub ms_per_view_min: f64,
     pub ms_per_view_mean: f64,
     /// Relative L2 error of view 0's slice values against the brute-force DTFT (null where
-    /// the backend's slice values are not available: the core backend's jet cues).
+    /// the backend's slice values are not available: the core backend's jet cues). Fixed
+    /// point: the slice codes before the image stage, whose Q31 roundoff
+    /// `error_closed_form` includes.
     pub error: Option<f64>,
     pub error_closed_form: Option<f64>,
     pub reference_points: usize,
@@ -61,6 +73,7 @@ pub struct BenchResult {
 #[derive(Serialize, Debug, Clone)]
 pub struct Growth {
     pub tolerance: f64,
+    pub precision: &'static str,
     pub backend: Backend,
     pub threads: usize,
     pub ns: Vec<usize>,
@@ -94,6 +107,7 @@ pub struct BenchReport {
     pub error_closed_form: Option<f64>,
     pub kernel_width: usize,
     pub sigma: f64,
+    pub precision: &'static str,
     pub backend: Backend,
     pub threads: usize,
     pub tolerance: f64,
@@ -167,33 +181,8 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
             )));
         }
     }
-    let backends = if cmd.sweep_backend.is_empty() {
-        vec![cmd.opts.planned.backend]
-    } else {
-        cmd.sweep_backend.clone()
-    };
-    let thread_opts: Vec<Option<usize>> = if cmd.sweep_threads.is_empty() {
-        vec![cmd.opts.planned.threads]
-    } else {
-        cmd.sweep_threads.iter().map(|&t| Some(t)).collect()
-    };
-    // Every (backend, threads) pair, the core backend once on one thread.
-    let mut engines: Vec<(Backend, usize)> = Vec::new();
-    for &b in &backends {
-        for &t in &thread_opts {
-            if b == Backend::Simd {
-                crate::cli::check_threads(b, t).map_err(Failure::usage)?;
-            }
-            let e = (b, crate::cli::thread_count(b, t));
-            if !engines.contains(&e) {
-                engines.push(e);
-            }
-        }
-    }
-    let mut base_opts = cmd.opts.planned.clone();
-    base_opts.backend = Backend::Simd;
-    base_opts.threads = None;
-    base_opts.refuse_unimplemented().map_err(Failure::usage)?;
+    let mut notes = Vec::new();
+    let engines = engines(cmd, &look, &mut notes)?;
     if !cmd.sweep_n.is_empty() && cmd.input.phantom.is_none() {
         return Err(Failure::usage(
             "--sweep-n resizes the phantom: give --phantom blobs (not a file)",
@@ -217,8 +206,16 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
     let size_arg = super::check_size(cmd.opts.size)?;
 
     let mut results = Vec::new();
-    let mut notes = Vec::new();
+    let mut skipped: Option<Failure> = None;
     let mut source_name = String::new();
+    let precisions: Vec<Precision> = engines.iter().fold(Vec::new(), |mut v, e| {
+        if !v.contains(&e.0) {
+            v.push(e.0);
+        }
+        v
+    });
+    // In a sweep, a tolerance one precision cannot reach skips that configuration only.
+    let sweep = tolerances.len() * precisions.len() > 1;
     for n in &ns {
         let mut input = cmd.input.clone();
         if let Some(n) = n {
@@ -249,32 +246,55 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
             .collect();
         let reference = Reference::new(&src, &cmd.opts, &look, &frames[0], cmd.reference_points)?;
         for &eps in &tolerances {
-            let mut opts = cmd.opts.clone();
-            opts.tolerance = eps;
-            opts.planned = base_opts.clone();
-            let req = pipeline::plan_request(&opts, &look)?;
-            let plan = pipeline::plan(src.dims, &req)?;
-            for &(backend, threads) in &engines {
-                let mut planned = base_opts.clone();
-                planned.backend = backend;
-                planned.threads = Some(threads);
-                let r = measure(
-                    &src, &plan, &planned, &frames, &look, &reference, cmd, n, &mut notes,
-                )?;
-                if !g.quiet && !g.json {
-                    eprintln!(
-                        "fvr bench: N {} eps {:e} {} x{}: {:.3} ms/view, error {}",
-                        r.n,
-                        eps,
-                        backend.name(),
-                        threads,
-                        r.ms_per_view,
-                        r.error.map_or("n/a".into(), |e| format!("{e:.2e}"))
-                    );
+            for &p in &precisions {
+                let mut opts = cmd.opts.clone();
+                opts.tolerance = eps;
+                opts.planned = PlannedOpts {
+                    precision: p,
+                    backend: None,
+                    threads: None,
+                };
+                let req = pipeline::plan_request(&opts, &look)?;
+                let plan = match Plan::new_as(src.dims, &req, p) {
+                    Ok(plan) => plan,
+                    Err(e @ Error::ToleranceUnreachable { .. }) if sweep => {
+                        let f = pipeline::plan_failure(src.dims, &req, p, e);
+                        let note = format!("skipped {p} at tolerance {eps:e}: {}", f.message());
+                        if !notes.contains(&note) {
+                            notes.push(note);
+                        }
+                        skipped.get_or_insert(f);
+                        continue;
+                    }
+                    Err(e) => return Err(pipeline::plan_failure(src.dims, &req, p, e)),
+                };
+                for &(_, backend, threads) in engines.iter().filter(|e| e.0 == p) {
+                    let planned = PlannedOpts {
+                        precision: p,
+                        backend: Some(backend),
+                        threads: Some(threads),
+                    };
+                    let r = measure(
+                        &src, &plan, &planned, &frames, &look, &reference, cmd, n, &mut notes,
+                    )?;
+                    if !g.quiet && !g.json {
+                        eprintln!(
+                            "fvr bench: N {} eps {:e} {p} {} x{}: {:.3} ms/view, error {}",
+                            r.n,
+                            eps,
+                            backend.name(),
+                            threads,
+                            r.ms_per_view,
+                            r.error.map_or("n/a".into(), |e| format!("{e:.2e}"))
+                        );
+                    }
+                    results.push(r);
                 }
-                results.push(r);
             }
         }
+    }
+    if results.is_empty() {
+        return Err(skipped.unwrap_or_else(|| Failure::usage("no configuration to measure")));
     }
     let growth = growth(&results);
     let svg = match &cmd.svg {
@@ -301,6 +321,7 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
         error_closed_form: first.error_closed_form,
         kernel_width: first.kernel_width,
         sigma: first.sigma,
+        precision: first.precision,
         backend: first.backend,
         threads: first.threads,
         tolerance: first.tolerance,
@@ -316,6 +337,106 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
         report.answer(false);
     }
     Ok(())
+}
+
+/// The (precision, backend, threads) configurations of the sweep. The fixed-point precisions
+/// run on the core backend only: without a sweep the render rules apply as they are
+/// ([`PlannedOpts::check`]: `--backend simd` or `--threads 2` with `--precision q15` is
+/// refused); in a sweep, simd is skipped for them (with a note), and a precision left without
+/// a backend is refused.
+fn engines(
+    cmd: &BenchCmd,
+    look: &Look,
+    notes: &mut Vec<String>,
+) -> Result<Vec<(Precision, Backend, usize)>, Failure> {
+    let planned = &cmd.opts.planned;
+    let precisions = if cmd.sweep_precision.is_empty() {
+        vec![planned.precision]
+    } else {
+        cmd.sweep_precision.clone()
+    };
+    let swept = !cmd.sweep_precision.is_empty()
+        || !cmd.sweep_backend.is_empty()
+        || !cmd.sweep_threads.is_empty();
+    if !swept {
+        planned.check().map_err(Failure::usage)?;
+    }
+    for &p in &precisions {
+        pipeline::check_fixed(p, look)?;
+    }
+    let backends: Vec<Option<Backend>> = if cmd.sweep_backend.is_empty() {
+        vec![planned.backend]
+    } else {
+        cmd.sweep_backend.iter().map(|&b| Some(b)).collect()
+    };
+    let thread_opts: Vec<Option<usize>> = if cmd.sweep_threads.is_empty() {
+        vec![planned.threads]
+    } else {
+        cmd.sweep_threads.iter().map(|&t| Some(t)).collect()
+    };
+    // Every (precision, backend, threads), the core backend once on one thread.
+    let mut out: Vec<(Precision, Backend, usize)> = Vec::new();
+    for &p in &precisions {
+        let mut any = false;
+        for &b in &backends {
+            let b = b.unwrap_or(default_backend(p));
+            if p.is_fixed() && b == Backend::Simd {
+                let note = format!(
+                    "{p} runs on the core backend only (fvr-simd is f32 only): {p} x simd skipped"
+                );
+                if !notes.contains(&note) {
+                    notes.push(note);
+                }
+                continue;
+            }
+            for &t in &thread_opts {
+                if b == Backend::Simd {
+                    crate::cli::check_threads(b, t).map_err(Failure::usage)?;
+                } else if t == Some(0) {
+                    return Err(Failure::usage("--threads 0: give at least 1 thread"));
+                }
+                let e = (p, b, crate::cli::thread_count(b, t));
+                if !out.contains(&e) {
+                    out.push(e);
+                }
+                any = true;
+            }
+        }
+        if !any {
+            return Err(Failure::usage(format!(
+                "--precision {p} runs on the core backend (fvr-simd renders in f32 only); add \
+                 core to --sweep-backend, or leave the backend out"
+            )));
+        }
+    }
+    Ok(out)
+}
+
+/// Prepares `reps` times with fvr-core in the format `S` (timed, in ms, into `ms`).
+fn prepare_core_timed<S: Sample>(
+    plan: &Plan,
+    data: &[f32],
+    bg: fvr_core::Background,
+    reps: usize,
+    ms: &mut Vec<f64>,
+) -> Result<pipeline::Owned<S>, Failure> {
+    let mut spec = crate::failure::buffer(plan.spectrum_len(), S::SPEC_ZERO, "spectrum")?;
+    let mut scratch = crate::failure::buffer(
+        plan.prepare_scratch_len_as(S::PRECISION),
+        S::SPEC_ZERO,
+        "prepare scratch",
+    )?;
+    let mut meta = None;
+    for _ in 0..reps {
+        let t = Instant::now();
+        let m = fvr_core::prepare_as::<S, f32>(plan, data, bg, &mut spec, &mut scratch)
+            .map_err(|e| Failure::core("prepare", e))?
+            .meta();
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+        meta = Some(m);
+    }
+    let meta = meta.ok_or_else(|| Failure::usage("--prepare-reps must be at least 1"))?;
+    Ok((spec, meta))
 }
 
 /// Plans, prepares and renders one configuration.
@@ -336,65 +457,85 @@ fn measure(
     // the pages in, the median of the repetitions is the steady state.
     let mut prepare_ms = Vec::new();
     let fail = |e| Failure::core("prepare", e);
-    let prepared: (Vec<Complex32>, SpectrumMeta) = match planned.backend {
-        Backend::Simd => {
+    let reps = cmd.prepare_reps;
+    let precision = planned.precision;
+    let prepared = match (precision, planned.backend()) {
+        (Precision::F32, Backend::Simd) => {
             let mut buf = fvr_simd::SpectrumBuf::new(plan);
-            for _ in 0..cmd.prepare_reps {
+            for _ in 0..reps {
                 let t = Instant::now();
                 fvr_simd::prepare_into(plan, &src.data, bg, planned.thread_count(), &mut buf)
                     .map_err(fail)?;
                 prepare_ms.push(t.elapsed().as_secs_f64() * 1e3);
             }
-            buf.into_parts()
+            Prepared::F32(vec![buf.into_parts()])
         }
-        Backend::Core => {
-            let zero = Complex32::new(0.0, 0.0);
-            let mut spec = crate::failure::buffer(plan.spectrum_len(), zero, "spectrum")?;
-            let mut scratch =
-                crate::failure::buffer(plan.prepare_scratch_len(), zero, "prepare scratch")?;
-            let mut meta = None;
-            for _ in 0..cmd.prepare_reps {
-                let t = Instant::now();
-                let m = fvr_core::prepare(plan, &src.data, bg, &mut spec, &mut scratch)
-                    .map_err(fail)?
-                    .meta();
-                prepare_ms.push(t.elapsed().as_secs_f64() * 1e3);
-                meta = Some(m);
-            }
-            let meta = meta.ok_or_else(|| Failure::usage("--prepare-reps must be at least 1"))?;
-            (spec, meta)
-        }
+        (Precision::F32, Backend::Core) => Prepared::F32(vec![prepare_core_timed::<f32>(
+            plan,
+            &src.data,
+            bg,
+            reps,
+            &mut prepare_ms,
+        )?]),
+        (Precision::Q31, _) => Prepared::Q31(vec![prepare_core_timed::<Q31>(
+            plan,
+            &src.data,
+            bg,
+            reps,
+            &mut prepare_ms,
+        )?]),
+        (Precision::Q15, _) => Prepared::Q15(vec![prepare_core_timed::<Q15>(
+            plan,
+            &src.data,
+            bg,
+            reps,
+            &mut prepare_ms,
+        )?]),
     };
-    let prepared = vec![prepared];
-    let spectra = pipeline::spectra(plan, &prepared)?;
     let size = frames[0].size;
     let mut workspace = 0;
     for f in frames {
         let m = plan
-            .memory_for_view(&f.view, size)
+            .memory_for_view_as(&f.view, size, precision)
             .map_err(|e| Failure::core("bench view", e))?;
         workspace = workspace.max(m.workspace);
     }
-    let mut engine = pipeline::Engine::new(planned, &spectra, workspace)?;
-    let mut images = vec![vec![0.0f32; size.width * size.height]];
+    let n_px = size.width * size.height;
+    let mut engine = Engine::new(planned, plan, &prepared, workspace, n_px)?;
+    let mut images = vec![vec![0.0f32; n_px]];
     // Warm-up (plans the FFTs, faults the pages in), view 0's image kept for the error.
-    let fr = pipeline::render_frame(&spectra, &frames[0], look, &mut images, &mut engine)?;
+    let fr = pipeline::render_frame(&frames[0], look, &mut images, &mut engine)?;
     let image0 = images[0].clone();
     let mut ms = Vec::with_capacity(frames.len());
     for f in frames {
         let t = Instant::now();
-        pipeline::render_frame(&spectra, f, look, &mut images, &mut engine)?;
+        pipeline::render_frame(f, look, &mut images, &mut engine)?;
         ms.push(t.elapsed().as_secs_f64() * 1e3);
     }
     // Slice values of view 0 at the reference points.
-    let values = match &mut engine {
-        pipeline::Engine::Simd(r) => Some(
-            r.bench_slice_points(&frames[0], &reference.points)
-                .map_err(|e| Failure::core("bench slice", e))?,
-        ),
-        pipeline::Engine::Core { .. } => core_slice_points(&spectra[0], &frames[0], reference)?,
+    let widen = |v: Vec<Complex32>| -> Vec<Complex64> {
+        v.into_iter()
+            .map(|c| Complex64::new(c.re as f64, c.im as f64))
+            .collect()
     };
-    if values.is_none() && !notes.iter().any(|s| s.contains("core backend")) {
+    let values = match &mut engine {
+        Engine::Simd { renderer, .. } => Some(widen(
+            renderer
+                .bench_slice_points(&frames[0], &reference.points)
+                .map_err(|e| Failure::core("bench slice", e))?,
+        )),
+        Engine::Core { spectra, .. } => {
+            core_slice_points(&spectra[0], &frames[0], reference)?.map(widen)
+        }
+        Engine::Q31(f) => {
+            fixed_slice_points::<Q31, W31, CW31>(&f.spectra[0], &frames[0], reference)?
+        }
+        Engine::Q15(f) => {
+            fixed_slice_points::<Q15, W15, CW15>(&f.spectra[0], &frames[0], reference)?
+        }
+    };
+    drop(engine);
+    if values.is_none() && !notes.iter().any(|s| s.contains("core backend's slice")) {
         notes.push(format!(
             "the core backend's slice values are not available for --cue {} (error is null)",
             look.name()
@@ -421,7 +562,8 @@ fn measure(
         n: n.unwrap_or_else(|| src.dims.iter().copied().max().unwrap_or(0)),
         dims: src.dims,
         tolerance: plan.tolerance(),
-        backend: planned.backend,
+        precision: precision.name(),
+        backend: planned.backend(),
         threads: planned.thread_count(),
         kernel: k.family.name(),
         kernel_width: k.width,
@@ -492,6 +634,72 @@ fn core_slice_points(
             .points
             .iter()
             .map(|&(a, ib)| slice[ib * cols + a])
+            .collect(),
+    ))
+}
+
+/// fvr-core's fixed-point slice values at the reference points: `extract_fixed` with the Q
+/// tables the fixed-point renderer builds (`WR` plain, `WC` exponential cue), the codes times
+/// the slice's block exponent.
+fn fixed_slice_points<S, WR, WC>(
+    spectrum: &Spectrum<S>,
+    frame: &Frame,
+    reference: &Reference,
+) -> Result<Option<Vec<Complex64>>, Failure>
+where
+    S: Sample,
+    WR: FixedWeight + Weight<S::Spec>,
+    <WR as Weight<S::Spec>>::Acc: WideAcc,
+    WC: FixedWeight + Weight<S::Spec>,
+    <WC as Weight<S::Spec>>::Acc: WideAcc,
+{
+    let plan = spectrum.plan();
+    let camera =
+        Camera::new(&frame.view, frame.size, plan.dims()).map_err(|e| Failure::core("view", e))?;
+    if frame.light.is_some() {
+        return Ok(None);
+    }
+    let fail = |e| Failure::core("bench slice", e);
+    let mut ws =
+        vec![CQ31::ZERO; fvr_core::image::workspace_len_as(camera.lu, camera.lv, S::PRECISION)];
+    let r = match frame.cue {
+        DepthCue::None => 0.0,
+        DepthCue::Exponential { extinction } => extinction,
+        _ => return Ok(None),
+    };
+    let exponent = if r == 0.0 {
+        let t = plan.axis_tables();
+        let axes = [
+            FixedAxis::<WR>::real(t[0]).map_err(fail)?,
+            FixedAxis::<WR>::real(t[1]).map_err(fail)?,
+            FixedAxis::<WR>::real(t[2]).map_err(fail)?,
+        ];
+        fvr_core::slice::extract_fixed(spectrum, &camera, [&axes[0], &axes[1], &axes[2]], &mut ws)
+            .map_err(fail)?
+    } else {
+        if r > plan.max_extinction() {
+            return Ok(None);
+        }
+        let fit = (plan.tolerance() * 0.02).max(2e-8);
+        let axis = |d: usize| {
+            plan.exponential_table(d, r * camera.dir[d], fit)
+                .and_then(|t| FixedAxis::<WC>::complex(&t))
+                .map_err(fail)
+        };
+        let axes = [axis(0)?, axis(1)?, axis(2)?];
+        fvr_core::slice::extract_fixed(spectrum, &camera, [&axes[0], &axes[1], &axes[2]], &mut ws)
+            .map_err(fail)?
+    };
+    let scale = 2f64.powi(exponent);
+    let cols = camera.lu / 2 + 1;
+    Ok(Some(
+        reference
+            .points
+            .iter()
+            .map(|&(a, ib)| {
+                let c = ws[ib * cols + a];
+                Complex64::new(c.re as f64 * scale, c.im as f64 * scale)
+            })
             .collect(),
     ))
 }
@@ -593,13 +801,13 @@ impl Reference {
     }
 
     /// Relative L2 error of `got` (values at the points).
-    fn error(&self, got: &[Complex32]) -> f64 {
+    fn error(&self, got: &[Complex64]) -> f64 {
         if self.values.len() != got.len() {
             return f64::NAN;
         }
         let (mut num, mut den) = (0.0, 0.0);
         for ((g, w), v) in got.iter().zip(&self.weights).zip(&self.values) {
-            let d = Complex64::new(g.re as f64, g.im as f64) - v;
+            let d = g - v;
             num += w * d.norm_sqr();
             den += w * v.norm_sqr();
         }
@@ -675,13 +883,16 @@ fn dtft(q: &[f64], dims: [usize; 3], ks: &[[f64; 3]]) -> Vec<Complex64> {
     out.into_iter().flatten().take(ks.len()).collect()
 }
 
-/// Per (tolerance, backend, threads) over the swept N: the least-squares slope of log ms
+/// Per (tolerance, precision, backend, threads) over the swept N: the least-squares slope of log ms
 /// against log N.
 fn growth(results: &[BenchResult]) -> Vec<Growth> {
     let mut out: Vec<Growth> = Vec::new();
     for r in results {
         match out.iter_mut().find(|g| {
-            g.tolerance == r.tolerance && g.backend == r.backend && g.threads == r.threads
+            g.tolerance == r.tolerance
+                && g.precision == r.precision
+                && g.backend == r.backend
+                && g.threads == r.threads
         }) {
             Some(g) => {
                 if !g.ns.contains(&r.n) {
@@ -691,6 +902,7 @@ fn growth(results: &[BenchResult]) -> Vec<Growth> {
             }
             None => out.push(Growth {
                 tolerance: r.tolerance,
+                precision: r.precision,
                 backend: r.backend,
                 threads: r.threads,
                 ns: vec![r.n],
@@ -775,7 +987,7 @@ fn civil_date(t: u64) -> String {
 }
 
 /// The speed-error plot: log error (x) against log ms per view (y), one polyline per
-/// (N, backend, threads), points labelled with their tolerance.
+/// (N, precision, backend, threads), points labelled with their tolerance.
 fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
     let (w, h) = (720.0, 480.0);
     let (left, right, top, bottom) = (80.0, 200.0, 40.0, 60.0);
@@ -872,9 +1084,9 @@ fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
     let colours = [
         "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
     ];
-    let mut series: Vec<(usize, Backend, usize)> = Vec::new();
+    let mut series: Vec<(usize, &str, Backend, usize)> = Vec::new();
     for r in results {
-        let key = (r.n, r.backend, r.threads);
+        let key = (r.n, r.precision, r.backend, r.threads);
         if !series.contains(&key) {
             series.push(key);
         }
@@ -883,7 +1095,7 @@ fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
         let colour = colours[si % colours.len()];
         let mut line: Vec<&BenchResult> = results
             .iter()
-            .filter(|r| (r.n, r.backend, r.threads) == *key)
+            .filter(|r| (r.n, r.precision, r.backend, r.threads) == *key)
             .filter(|r| r.error.or(r.error_closed_form).is_some_and(|e| e > 0.0))
             .collect();
         line.sort_by(|a, b| b.tolerance.total_cmp(&a.tolerance));
@@ -913,14 +1125,15 @@ fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
         let ly = top + 16.0 + 18.0 * si as f64;
         out.push_str(&format!(
             "<line x1=\"{}\" y1=\"{ly:.1}\" x2=\"{}\" y2=\"{ly:.1}\" stroke=\"{colour}\" \
-             stroke-width=\"2\"/>\n<text x=\"{}\" y=\"{:.1}\">N {} {} x{}</text>\n",
+             stroke-width=\"2\"/>\n<text x=\"{}\" y=\"{:.1}\">N {} {} {} x{}</text>\n",
             left + pw + 12.0,
             left + pw + 36.0,
             left + pw + 42.0,
             ly + 4.0,
             key.0,
-            key.1.name(),
-            key.2
+            key.1,
+            key.2.name(),
+            key.3
         ));
     }
     out.push_str("</svg>\n");
@@ -942,9 +1155,10 @@ impl Report for BenchReport {
             self.machine.date
         );
         out.push_str(&format!(
-            "{:>5} {:>8} {:>7} {:>3} {:>8} {:>7} {:>11} {:>10} {:>10} {:>10} {:>10}\n",
+            "{:>5} {:>8} {:>4} {:>7} {:>3} {:>8} {:>7} {:>11} {:>10} {:>10} {:>10} {:>10}\n",
             "N",
             "eps",
+            "prec",
             "backend",
             "thr",
             "w (view)",
@@ -958,9 +1172,11 @@ impl Report for BenchReport {
         for r in &self.results {
             let e = |v: Option<f64>| v.map_or("n/a".into(), |x| format!("{x:.2e}"));
             out.push_str(&format!(
-                "{:>5} {:>8} {:>7} {:>3} {:>8} {:>7.2} {:>11.2} {:>10.3} {:>10.3} {:>10} {:>10}\n",
+                "{:>5} {:>8} {:>4} {:>7} {:>3} {:>8} {:>7.2} {:>11.2} {:>10.3} {:>10.3} {:>10} \
+                 {:>10}\n",
                 r.n,
                 format!("{:.0e}", r.tolerance),
+                r.precision,
                 r.backend.name(),
                 r.threads,
                 format!("{} ({})", r.kernel_width, r.view_kernel_width),
@@ -974,8 +1190,9 @@ impl Report for BenchReport {
         }
         for g in &self.growth {
             out.push_str(&format!(
-                "growth: eps {:.0e} {} x{}: ms/view ~ N^{:.2} over N = {:?}\n",
+                "growth: eps {:.0e} {} {} x{}: ms/view ~ N^{:.2} over N = {:?}\n",
                 g.tolerance,
+                g.precision,
                 g.backend.name(),
                 g.threads,
                 g.exponent,

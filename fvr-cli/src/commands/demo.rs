@@ -30,7 +30,6 @@ use crate::pipeline;
 use crate::report::{num, seconds, Report};
 use fvr_core::raycast::{Integration, Interpolation, Opacity, RayCast};
 use fvr_core::{Background, Camera, DepthCue, Frame, ImageSize, PlanRequest};
-use num_complex::Complex32;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -305,7 +304,7 @@ fn render_group(
         max_extinction: r_max,
         ..PlanRequest::tolerance(cmd.tolerance)
     };
-    let plan = pipeline::plan(dims, &req)?;
+    let plan = pipeline::plan(dims, &req, fvr_core::Precision::F32)?;
     let channels = group.emission.channels;
     // The ray caster needs the volumes too: prepare from copies.
     let volumes = group.emission.volumes.clone();
@@ -316,8 +315,7 @@ fn render_group(
         crate::progress::Progress::new(false),
         &crate::cli::PlannedOpts::core(),
     )?;
-    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1.background).collect();
-    let spectra = pipeline::spectra(&plan, &prepared)?;
+    let backgrounds = prepared.backgrounds();
     bar.inc();
     for case in &group.cases {
         let resolved = geometry::resolve(case.view, None)?;
@@ -352,13 +350,17 @@ fn render_group(
             light: None,
         };
         let mut images = Vec::new();
-        for _ in 0..spectra.len() {
+        for _ in 0..prepared.len() {
             images.push(buffer(n_px, 0.0f32, "image")?);
         }
-        let mut engine = pipeline::Engine::Core {
-            workspace: buffer(memory.workspace, Complex32::new(0.0, 0.0), "workspace")?,
-        };
-        let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut engine)?;
+        let mut engine = pipeline::Engine::new(
+            &crate::cli::PlannedOpts::core(),
+            &plan,
+            &prepared,
+            memory.workspace,
+            n_px,
+        )?;
+        let fr = pipeline::render_frame(&frame, &look, &mut images, &mut engine)?;
         drop(engine);
         let (nch, fourier) = output::compose(channels.as_ref(), &images, n_px)?;
         let fourier_seconds = t.elapsed().as_secs_f64();
@@ -418,7 +420,7 @@ fn render_group(
             optical_depth: case.extinction * depth(fr.camera.dir, dims),
             image_size: [side, side],
             zoom,
-            spectra: spectra.len(),
+            spectra: prepared.len(),
             png: name_of(&png),
             fourier_npy: name_of(&f_npy),
             raycast_npy: name_of(&s_npy),

@@ -64,9 +64,10 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     let mut emission = pipeline::emission(&mut src, tf.as_ref().zip(tf_path))?;
 
     let t = Instant::now();
-    let plan = pipeline::plan(src.dims, &req)?;
+    let precision = cmd.opts.planned.precision;
+    let plan = pipeline::plan(src.dims, &req, precision)?;
     let memory = plan
-        .memory_for_view(&view, size)
+        .memory_for_view_as(&view, size, precision)
         .map_err(|e| Failure::core(&format!("--size {}x{}", side[0], side[1]), e))?;
     times.plan = t.elapsed().as_secs_f64();
 
@@ -77,16 +78,21 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     let volumes = std::mem::take(&mut emission.volumes);
     let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &cmd.opts.planned)?;
     times.prepare = Some(t.elapsed().as_secs_f64());
-    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1.background).collect();
-    let spectra = pipeline::spectra(&plan, &prepared)?;
+    let backgrounds = prepared.backgrounds();
 
     let t = Instant::now();
     let n_px = size.width * size.height;
-    let mut images = Vec::with_capacity(spectra.len());
-    for _ in 0..spectra.len() {
+    let mut images = Vec::with_capacity(prepared.len());
+    for _ in 0..prepared.len() {
         images.push(buffer(memory.image, 0.0f32, "image")?);
     }
-    let mut engine = pipeline::Engine::new(&cmd.opts.planned, &spectra, memory.workspace)?;
+    let mut engine = pipeline::Engine::new(
+        &cmd.opts.planned,
+        &plan,
+        &prepared,
+        memory.workspace,
+        memory.image,
+    )?;
     let frame = Frame {
         view,
         size,
@@ -94,17 +100,29 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
         light: look.light,
     };
     let stage = g.progress().spinner("rendering");
-    let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut engine)?;
+    let fr = pipeline::render_frame(&frame, &look, &mut images, &mut engine)?;
     stage.finish();
     times.slice_image = Some(t.elapsed().as_secs_f64());
     drop(engine);
+    drop(prepared);
     let cue = CueReport::new(&look, &plan, &fr)?;
     let camera = fr.camera;
     let mut notes: Vec<String> = resolved.note.into_iter().collect();
     if fr.estimate > plan.tolerance() {
+        let why = if plan.best_effort() || !precision.is_fixed() {
+            " (--best-effort)".to_string()
+        } else {
+            // The fixed-point renderer checks the plan's estimate, then reports its own: the
+            // kernel's plus the roundoff this render measured, an upper estimate.
+            format!(
+                ": in {precision} it adds the roundoff this render measured to the plan's \
+                 {:.1e} (an upper estimate; --precision q31 or a larger --tolerance leaves \
+                 room)",
+                plan.estimate().total()
+            )
+        };
         notes.push(format!(
-            "the estimated error of this view, {:.1e}, misses the tolerance {:.0e} \
-             (--best-effort)",
+            "the estimated error of this view, {:.1e}, misses the tolerance {:.0e}{why}",
             fr.estimate,
             plan.tolerance()
         ));

@@ -86,13 +86,16 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     let mut emission = pipeline::emission(&mut src, tf.as_ref().zip(tf_path))?;
 
     let t = Instant::now();
-    let plan = pipeline::plan(src.dims, &req)?;
+    let precision = cmd.opts.planned.precision;
+    let plan = pipeline::plan(src.dims, &req, precision)?;
     let size_err = |e| Failure::core(&format!("--size {}x{}", side[0], side[1]), e);
     // One workspace serves every frame: the largest any of them needs.
     let mut memory: Option<Memory> = None;
     let mut largest = [0, 0];
     for v in &orbit.views {
-        let m = plan.memory_for_view(v, size).map_err(size_err)?;
+        let m = plan
+            .memory_for_view_as(v, size, precision)
+            .map_err(size_err)?;
         let cam = fvr_core::Camera::new(v, size, src.dims).map_err(size_err)?;
         largest = [largest[0].max(cam.lu), largest[1].max(cam.lv)];
         if memory.is_none_or(|old| m.workspace > old.workspace) {
@@ -107,15 +110,15 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     let volumes = std::mem::take(&mut emission.volumes);
     let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &cmd.opts.planned)?;
     times.prepare = Some(t.elapsed().as_secs_f64());
-    let backgrounds: Vec<f32> = prepared.iter().map(|p| p.1.background).collect();
-    let spectra = pipeline::spectra(&plan, &prepared)?;
+    let backgrounds = prepared.backgrounds();
 
     let t = Instant::now();
-    let mut engine = pipeline::Engine::new(&cmd.opts.planned, &spectra, memory.workspace)?;
     let n_px = size.width * size.height;
+    let mut engine =
+        pipeline::Engine::new(&cmd.opts.planned, &plan, &prepared, memory.workspace, n_px)?;
     let mut frames: Vec<Vec<f32>> = Vec::with_capacity(orbit.views.len());
-    let mut images = Vec::with_capacity(spectra.len());
-    for _ in 0..spectra.len() {
+    let mut images = Vec::with_capacity(prepared.len());
+    for _ in 0..prepared.len() {
         images.push(buffer(n_px, 0.0f32, "image")?);
     }
     let mut cue: Option<CueReport> = None;
@@ -130,7 +133,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
             cue: look.cue,
             light: look.light,
         };
-        let fr = pipeline::render_frame(&spectra, &frame, &look, &mut images, &mut engine)?;
+        let fr = pipeline::render_frame(&frame, &look, &mut images, &mut engine)?;
         let this = CueReport::new(&look, &plan, &fr)?;
         cue = Some(match cue {
             None => this,
@@ -145,6 +148,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     drop(images);
     times.slice_image = Some(t.elapsed().as_secs_f64());
     drop(engine);
+    drop(prepared);
 
     let (window, window_from) = match cmd.opts.window {
         Some(w) => (w, "--window"),
