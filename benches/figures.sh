@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the README's speed and cue figures in one run, side by side on this machine:
 #   bash benches/figures.sh            # everything (~5 minutes on 2 quiet cores)
-#   bash benches/figures.sh speed      # one section: speed | cues | growth | raycast | fixed
+#   bash benches/figures.sh speed      # one section: speed | cues | extinction | growth | raycast | fixed
 # Every row is one `fvr bench` (or example) invocation; the command is printed above its row.
 # Figures are medians over the views; read ratios within one run, not across runs.
 set -euo pipefail
@@ -22,16 +22,17 @@ label = sys.argv[1]
 d = json.load(sys.stdin)
 g = lambda x: "-" if x is None else "%.2g" % x
 for r in d["results"]:
-    print("| %s | %s | %s | %s | %d | %s | %.3f | %.3f | %.1f |" % (
-        label, r.get("precision", "f32"), r["backend"], r["threads"], r.get("view_kernel_width", r["kernel_width"]),
+    print("| %s | %s | %s | %s | %g | %d | %s | %.3f | %.3f | %.1f |" % (
+        label, r.get("precision", "f32"), r["backend"], r["threads"], r["sigma"],
+        r.get("view_kernel_width", r["kernel_width"]),
         g(r["error"]), r["ms_per_view"], r["ms_per_view_min"], r["prepare_ms"]))
 ' "$label"
 }
 
 header() {
     echo
-    echo "| case | precision | backend | threads | w | error vs exact | ms/view median | ms/view min | prepare ms |"
-    echo "|---|---|---|---|---|---|---|---|---|"
+    echo "| case | precision | backend | threads | sigma | w | error vs exact | ms/view median | ms/view min | prepare ms |"
+    echo "|---|---|---|---|---|---|---|---|---|---|"
 }
 
 if [[ $section == all || $section == speed ]]; then
@@ -52,6 +53,16 @@ if [[ $section == all || $section == cues ]]; then
         [[ $cue != none ]] && ext=(--extinction 0.03125)
         row "cue $cue" --phantom blobs:64 --views 32 --tolerance 1e-4 --best-effort \
             --cue "$cue" "${ext[@]}" --sweep-backend simd,core --threads 1
+    done
+fi
+
+if [[ $section == all || $section == extinction ]]; then
+    echo "## Exponential cue against plain by R N, N = 128, eps 1e-6, 32 views"
+    header
+    for rn in 0 1 2 4 8; do
+        ext=()
+        [[ $rn != 0 ]] && ext=(--cue exp --extinction "$(python3 -c "print($rn / 128)")")
+        row "R N = $rn" --phantom blobs:128 --views 32 --tolerance 1e-6 "${ext[@]}" --threads 2
     done
 fi
 
