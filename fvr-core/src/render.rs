@@ -126,10 +126,7 @@ pub fn render_channels(
             extinction: r,
             width,
         } => {
-            let (w, axes) = plan.convolved_tables(dir, r, width)?;
-            kernel_width = w;
-            let finish = shading(light, dir, r);
-            job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?
+            kernel_width = f32_convolved(&mut job, plan, light, dir, r, width)?;
         }
         DepthCue::Linear { average, slope } => {
             f32_linear(&mut job, plan, light, dir, average, slope)?
@@ -285,6 +282,22 @@ fn f32_exponential(
     let finish = shading(light, dir, r);
     job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
     Ok((axes.iter().map(|a| a.width()).max(), estimate))
+}
+
+/// The paper's route; returns the taps per axis it used.
+#[inline(never)]
+fn f32_convolved(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    r: f64,
+    width: usize,
+) -> Result<usize, Error> {
+    let (w, axes) = plan.convolved_tables(dir, r, width)?;
+    let finish = shading(light, dir, r);
+    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
+    Ok(w)
 }
 
 #[inline(never)]
