@@ -19,7 +19,7 @@ use crate::kernel::view::TapValues;
 use crate::plan::Plan;
 pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
 use crate::sample::Sample;
-use crate::slice::{extract, extract_fixed, AxisKernel, JetWeight, Weight};
+use crate::slice::{extract, extract_fixed, jet_size, AxisKernel, Jet, JetAxis, JetView, Weight};
 use crate::spectrum::Spectrum;
 use num_complex::{Complex32, Complex64};
 
@@ -311,13 +311,14 @@ fn f32_linear(
 ) -> Result<(), Error> {
     // Jets in the depth variable: coefficient 1 is the transform of q t.
     let axes = plan.jet_axes(dir, 1.0, 2)?;
-    let finish = shading_jet(light, dir, |c: &JetWeight| {
+    let views = axes.each_ref().map(JetView::<2>);
+    let finish = shading_jet(light, dir, |c: &Jet<2>| {
         (
-            c.c[0] * average as f32 + c.c[1] * slope as f32,
-            c.c[0] * slope as f32,
+            c.0[0] * average as f32 + c.0[1] * slope as f32,
+            c.0[0] * slope as f32,
         )
     });
-    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))
+    job.run([&views[0], &views[1], &views[2]], |v, k| finish(v, k))
 }
 
 #[inline(never)]
@@ -332,18 +333,36 @@ fn f32_taylor(
     // Jets scaled by -R: the Taylor polynomial is the sum of the coefficients, its derivative
     // (for shading) -R times the sum of all but the last.
     let axes = plan.jet_axes(dir, -r, order + 1)?;
-    let finish = shading_jet(light, dir, |c: &JetWeight| {
+    match jet_size(order + 1) {
+        2 => taylor_run::<2>(job, &axes, light, dir, r, order),
+        3 => taylor_run::<3>(job, &axes, light, dir, r, order),
+        5 => taylor_run::<5>(job, &axes, light, dir, r, order),
+        _ => taylor_run::<{ crate::slice::JET_LEN }>(job, &axes, light, dir, r, order),
+    }
+}
+
+/// The Taylor cue on jets of `L > order` coefficients (those past `order` are not read).
+fn taylor_run<const L: usize>(
+    job: &mut Channels,
+    axes: &[JetAxis; 3],
+    light: Lit,
+    dir: [f64; 3],
+    r: f64,
+    order: usize,
+) -> Result<(), Error> {
+    let views = axes.each_ref().map(JetView::<L>);
+    let finish = shading_jet(light, dir, |c: &Jet<L>| {
         let mut sum = Complex32::new(0.0, 0.0);
         let mut lower = Complex32::new(0.0, 0.0);
-        for m in 0..=order {
-            sum += c.c[m];
+        for m in 0..=order.min(L - 1) {
+            sum += c.0[m];
             if m < order {
-                lower += c.c[m];
+                lower += c.0[m];
             }
         }
         (sum, lower * (-r) as f32)
     });
-    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(v, k))
+    job.run([&views[0], &views[1], &views[2]], |v, k| finish(v, k))
 }
 
 /// The per-point multiplier of plain and exponential views: 1, or with shading
@@ -371,11 +390,11 @@ fn shading(
 /// The per-point value of jet cues: `combine` returns (transform of q w, transform of q w');
 /// shading adds `diffuse (2 pi i k.L F[q w] - V.L F[q w'])` (integration by parts of
 /// `L.grad q w(t)`).
-fn shading_jet(
+fn shading_jet<const L: usize>(
     light: Option<(Light, [f64; 3])>,
     dir: [f64; 3],
-    combine: impl Fn(&JetWeight) -> (Complex32, Complex32),
-) -> impl Fn(&JetWeight, [f64; 3]) -> Complex32 {
+    combine: impl Fn(&Jet<L>) -> (Complex32, Complex32),
+) -> impl Fn(&Jet<L>, [f64; 3]) -> Complex32 {
     move |c, k| {
         let (f, fd) = combine(c);
         match light {

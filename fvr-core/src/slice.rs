@@ -169,7 +169,9 @@ impl Weight for Complex32 {
 /// Most coefficients a jet weight carries (Taylor order 8).
 pub const JET_LEN: usize = crate::kernel::jet::MAX_ORDER + 1;
 
-/// A truncated power series in the cue's depth variable with complex coefficients.
+/// A truncated power series in the cue's depth variable with complex coefficients and a
+/// runtime length: the value [`JetInterpolator::at`] returns (the interpolation itself runs on
+/// [`Jet`]s of a compiled size).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JetWeight {
     /// Coefficients; only the first `len` are used.
@@ -178,70 +180,98 @@ pub struct JetWeight {
     pub len: usize,
 }
 
-impl Weight for JetWeight {
-    type Line = JetWeight;
-    type Acc = JetWeight;
-    fn nothing() -> JetWeight {
-        <JetWeight as Weight>::zero()
+/// The jet sizes the interpolation is compiled for: a cue needing `len` coefficients runs with
+/// the smallest of these at least `len` (linear: 2; Taylor order n: n + 1 rounded up), the extra
+/// coefficients zero on every axis. Coefficient m of a truncated product depends only on the
+/// factors' coefficients `0..=m`, so the rounding changes nothing the cue reads; it keeps the
+/// number of compiled copies of the tap loops at four.
+pub const JET_SIZES: [usize; 4] = [2, 3, 5, JET_LEN];
+
+/// The compiled jet size for a cue needing `len` coefficients (see [`JET_SIZES`]).
+pub fn jet_size(len: usize) -> usize {
+    JET_SIZES
+        .iter()
+        .copied()
+        .find(|&s| s >= len)
+        .unwrap_or(JET_LEN)
+}
+
+/// A jet weight with a compile-time number of coefficients `L` (one of [`JET_SIZES`]): the
+/// weight type of the interpolation for the linear and Taylor cues. Products truncate at `L`
+/// coefficients, and the loops over them have fixed bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jet<const L: usize>(pub [Complex32; L]);
+
+impl<const L: usize> Jet<L> {
+    /// The zero jet.
+    pub const ZERO: Jet<L> = Jet([Complex32::new(0.0, 0.0); L]);
+
+    /// The jet as a [`JetWeight`] of `len` coefficients (at most `L`).
+    pub fn widen(&self, len: usize) -> JetWeight {
+        let mut c = [Complex32::new(0.0, 0.0); JET_LEN];
+        let len = len.min(L);
+        c[..len].copy_from_slice(&self.0[..len]);
+        JetWeight { c, len }
     }
-    fn line_zero() -> JetWeight {
-        <JetWeight as Weight>::zero()
+}
+
+impl<const L: usize> Weight for Jet<L> {
+    type Line = Jet<L>;
+    type Acc = Jet<L>;
+    #[inline(always)]
+    fn nothing() -> Jet<L> {
+        Jet::ZERO
     }
-    fn zero() -> JetWeight {
-        JetWeight {
-            c: [Complex32::new(0.0, 0.0); JET_LEN],
-            len: JET_LEN,
+    #[inline(always)]
+    fn line_zero() -> Jet<L> {
+        Jet::ZERO
+    }
+    #[inline(always)]
+    fn zero() -> Jet<L> {
+        Jet::ZERO
+    }
+    #[inline(always)]
+    fn mac_sample(acc: &mut Jet<L>, w: Jet<L>, g: Complex32) {
+        for m in 0..L {
+            acc.0[m] += w.0[m] * g;
         }
     }
     #[inline(always)]
-    fn mac_sample(acc: &mut JetWeight, w: JetWeight, g: Complex32) {
-        for m in 0..w.len {
-            acc.c[m] += w.c[m] * g;
-        }
-        acc.len = w.len;
+    fn mac_line(acc: &mut Jet<L>, w: Jet<L>, a: &Jet<L>) {
+        <Jet<L> as Weight>::mac_inner(acc, w, a)
     }
     #[inline(always)]
-    fn mac_line(acc: &mut JetWeight, w: JetWeight, a: &JetWeight) {
-        <JetWeight as Weight>::mac_inner(acc, w, a)
-    }
-    #[inline(always)]
-    fn mac_inner(acc: &mut JetWeight, w: JetWeight, a: &JetWeight) {
-        let len = w.len.min(a.len);
-        for m in 0..len {
+    fn mac_inner(acc: &mut Jet<L>, w: Jet<L>, a: &Jet<L>) {
+        for m in 0..L {
             let mut s = Complex32::new(0.0, 0.0);
             for k in 0..=m {
-                s += w.c[k] * a.c[m - k];
+                s += w.0[k] * a.0[m - k];
             }
-            acc.c[m] += s;
+            acc.0[m] += s;
         }
-        acc.len = len;
     }
-    fn add(a: &JetWeight, b: &JetWeight) -> JetWeight {
+    #[inline(always)]
+    fn add(a: &Jet<L>, b: &Jet<L>) -> Jet<L> {
         let mut r = *a;
-        for m in 0..JET_LEN {
-            r.c[m] += b.c[m];
-        }
-        r.len = a.len.min(b.len);
-        r
-    }
-    fn conj(self) -> JetWeight {
-        let mut r = self;
-        for c in r.c.iter_mut() {
-            *c = c.conj();
+        for m in 0..L {
+            r.0[m] += b.0[m];
         }
         r
     }
-    fn conj_acc(a: &JetWeight) -> JetWeight {
+    #[inline(always)]
+    fn conj(self) -> Jet<L> {
+        Jet(self.0.map(|c| c.conj()))
+    }
+    #[inline(always)]
+    fn conj_acc(a: &Jet<L>) -> Jet<L> {
         a.conj()
     }
-    fn neg(self) -> JetWeight {
-        let mut r = self;
-        for c in r.c.iter_mut() {
-            *c = -*c;
-        }
-        r
+    #[inline(always)]
+    fn neg(self) -> Jet<L> {
+        Jet(self.0.map(|c| -c))
     }
-    fn neg_acc(a: &JetWeight) -> JetWeight {
+    #[inline(always)]
+    fn neg_acc(a: &Jet<L>) -> Jet<L> {
         a.neg()
     }
 }
@@ -301,23 +331,86 @@ impl JetAxis {
     }
 }
 
-impl AxisKernel for JetAxis {
-    type W = JetWeight;
-    type Offset = f32;
-    fn width(&self) -> usize {
-        self.tables[0].width()
+impl JetAxis {
+    /// Coefficients the axis carries.
+    pub fn len(&self) -> usize {
+        self.len
     }
-    fn weights(&self, u: f32, out: &mut [JetWeight; MAX_WIDTH]) {
+
+    /// Never: an axis carries at least coefficient 0.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// A [`JetAxis`] read as jets of `L >= len` coefficients (the ones past its `len` are zero): the
+/// axis kernel of the linear and Taylor cues' interpolation.
+#[derive(Clone, Copy, Debug)]
+pub struct JetView<'a, const L: usize>(pub &'a JetAxis);
+
+impl<const L: usize> AxisKernel for JetView<'_, L> {
+    type W = Jet<L>;
+    type Offset = f32;
+    #[inline]
+    fn width(&self) -> usize {
+        self.0.tables[0].width()
+    }
+    #[inline]
+    fn weights(&self, u: f32, out: &mut [Jet<L>; MAX_WIDTH]) {
+        let axis = self.0;
+        let width = axis.tables[0].width();
         let mut w = [Complex32::new(0.0, 0.0); MAX_WIDTH];
-        for o in out.iter_mut() {
-            o.len = self.len;
-        }
-        for m in 0..self.len {
-            self.tables[m].weights(u, &mut w);
-            for t in 0..MAX_WIDTH {
-                out[t].c[m] = w[t];
+        for m in 0..L {
+            if m < axis.len {
+                axis.tables[m].weights(u, &mut w);
+                for t in 0..width {
+                    out[t].0[m] = w[t];
+                }
+            } else {
+                for o in out[..width].iter_mut() {
+                    o.0[m] = Complex32::new(0.0, 0.0);
+                }
             }
         }
+    }
+}
+
+/// Evaluates the jet-valued Q of the linear and Taylor cues at arbitrary frequencies: an
+/// [`Interpolator`] over [`JetView`]s of the compiled size [`jet_size`] for the axes' length.
+#[derive(Clone, Copy)]
+pub struct JetInterpolator<'a> {
+    spectrum: &'a Spectrum<'a>,
+    axes: [&'a JetAxis; 3],
+    len: usize,
+}
+
+impl<'a> JetInterpolator<'a> {
+    /// An interpolator over `spectrum` with jet axes `axes` (x, y, z; the shortest sets the
+    /// number of coefficients).
+    pub fn new(spectrum: &'a Spectrum<'a>, axes: [&'a JetAxis; 3]) -> JetInterpolator<'a> {
+        let len = axes.iter().map(|a| a.len).min().unwrap_or(1);
+        JetInterpolator {
+            spectrum,
+            axes,
+            len,
+        }
+    }
+
+    /// Q(k) for a real frequency k (cycles per voxel), its first `len` coefficients.
+    pub fn at(&self, k: [f64; 3]) -> JetWeight {
+        match jet_size(self.len) {
+            2 => self.at_size::<2>(k),
+            3 => self.at_size::<3>(k),
+            5 => self.at_size::<5>(k),
+            _ => self.at_size::<JET_LEN>(k),
+        }
+    }
+
+    fn at_size<const L: usize>(&self, k: [f64; 3]) -> JetWeight {
+        let v = self.axes.map(JetView::<L>);
+        Interpolator::new(self.spectrum, [&v[0], &v[1], &v[2]])
+            .at(k)
+            .widen(self.len)
     }
 }
 

@@ -38,7 +38,7 @@ use fvr_core::error::Buffer;
 use fvr_core::kernel::view::{ComplexTable, TapValues};
 use fvr_core::plan::Weights;
 use fvr_core::render::view_estimate;
-use fvr_core::slice::{row_frequency, AxisKernel, Interpolator, JetAxis, JetWeight};
+use fvr_core::slice::{row_frequency, AxisKernel, JetAxis, JetInterpolator, JetWeight};
 use fvr_core::{Camera, DepthCue, Error, Frame, FrameReport, ImageSize, Light, Spectrum, View};
 use num_complex::Complex32;
 use rustfft::FftPlanner;
@@ -779,10 +779,10 @@ impl ViewCtx<'_, '_> {
     /// The general path: every point by fvr-core's scalar interpolation with jet weights.
     fn fill_jets(&self, axes: &[JetAxis; 3], mix: JetMix, o: BlockOut) {
         let lv = self.camera.lv;
-        let interps: Vec<Interpolator<JetAxis>> = self
+        let interps: Vec<JetInterpolator> = self
             .spectra
             .iter()
-            .map(|s| Interpolator::new(s, [&axes[0], &axes[1], &axes[2]]))
+            .map(|s| JetInterpolator::new(s, [&axes[0], &axes[1], &axes[2]]))
             .collect();
         let light = self.job.jet_light;
         let dir = self.camera.dir;
