@@ -27,7 +27,8 @@
 
 use crate::simd::Vector;
 use crate::slice::{
-    evaluate, point_frequency, window_taps, BlockOut, Part, PointFix, PointTaps, Weight, CHUNK,
+    evaluate, point_frequency, walk_along_up, walk_block, window_taps, BlockOut, Part, PointFix,
+    PointTaps, Weight, CHUNK,
 };
 use fvr_core::kernel::table::MAX_WIDTH;
 use fvr_core::slice::AxisKernel;
@@ -349,9 +350,7 @@ pub(crate) fn fill_block_tables<A, V: Vector, const NV: usize>(
     A: AxisKernel<Offset = f32>,
     A::W: Weight,
 {
-    let (lu, lv) = (camera.lu, camera.lv);
-    let inv_lu = 1.0 / lu as f64;
-    let inv_lv = 1.0 / lv as f64;
+    let inv_lu = 1.0 / camera.lu as f64;
     let Some(&first) = datas.first() else {
         return;
     };
@@ -364,44 +363,34 @@ pub(crate) fn fill_block_tables<A, V: Vector, const NV: usize>(
     let mut fast = [TableTaps::<A::W>::default(); HALF];
     let mut slot = [0usize; HALF];
     let mut mul = [Complex32::new(1.0, 0.0); HALF];
-    let width = o.cols.len();
-    for ib in 0..=lv {
-        let fb = fvr_core::slice::row_frequency(ib, lv);
-        let sv = fb as f64 * inv_lv;
-        let pb = o.pv[ib];
-        let row0 = ib * o.stride;
-        let mut done = 0;
-        while done < width {
-            let len = HALF.min(width - done);
-            let a0 = o.cols.start + done;
-            let mut n = 0;
-            for i in 0..len {
-                let a = a0 + i;
-                let k = point_frequency(camera, a as f64 * inv_lu, sv);
-                let m = match &o.shade {
-                    Some(s) => s.at(k) * (o.pu[a] * pb),
-                    None => o.pu[a] * pb,
-                };
-                if setup.fast_setup(first, k, V::FLOATS * NV, &mut fast[n]) {
-                    slot[n] = i;
-                    mul[n] = m;
-                    n += 1;
-                } else {
-                    let fix = setup.point(k, &mut taps);
-                    for (c, data) in datas.iter().enumerate() {
-                        let v = evaluate::<A::W, 4>(data, &taps);
-                        let v = (if fix.flip { v.conj() } else { v }) * fix.sign;
-                        o.out[c * o.chan + row0 + done + i] = v * m;
-                    }
+    let out = o.out;
+    let along_up = walk_along_up(camera);
+    walk_block(camera, along_up, o.cols.clone(), o.stride, HALF, |pts| {
+        let mut n = 0;
+        for p in pts {
+            let k = point_frequency(camera, p.a as f64 * inv_lu, p.sv);
+            let m = match &o.shade {
+                Some(s) => s.at(k) * (o.pu[p.a] * o.pv[p.ib]),
+                None => o.pu[p.a] * o.pv[p.ib],
+            };
+            if setup.fast_setup(first, k, V::FLOATS * NV, &mut fast[n]) {
+                slot[n] = p.at;
+                mul[n] = m;
+                n += 1;
+            } else {
+                let fix = setup.point(k, &mut taps);
+                for (c, data) in datas.iter().enumerate() {
+                    let v = evaluate::<A::W, 4>(data, &taps);
+                    let v = (if fix.flip { v.conj() } else { v }) * fix.sign;
+                    out[c * o.chan + p.at] = v * m;
                 }
             }
-            for (c, data) in datas.iter().enumerate() {
-                let row = &mut o.out[c * o.chan + row0 + done..][..len];
-                for ((t, &i), m) in fast[..n].iter().zip(&slot[..n]).zip(&mul[..n]) {
-                    row[i] = table_finish::<A::W, V, NV>(data, widths, t) * m;
-                }
-            }
-            done += len;
         }
-    }
+        for (c, data) in datas.iter().enumerate() {
+            let chan = &mut out[c * o.chan..];
+            for ((t, &at), m) in fast[..n].iter().zip(&slot[..n]).zip(&mul[..n]) {
+                chan[at] = table_finish::<A::W, V, NV>(data, widths, t) * m;
+            }
+        }
+    });
 }

@@ -45,12 +45,53 @@ const EMPTY: SpectrumMeta = SpectrumMeta {
     profile: None,
 };
 
+/// Zeroed spectrum storage of `len` values, on transparent huge pages where the system offers
+/// them. A view's slice reads taps scattered over the whole spectrum (for views near the x
+/// axis, a few values of nearly every `(jz, jy)` row: every 4 KiB page of the 67 MB spectrum at
+/// N = 128), so on 4 KiB pages nearly every new tap row is a TLB miss and a page walk
+/// (measured over the bench's 64 views at N = 128, one thread: median view time -20-25%,
+/// results unchanged). The advice is given before the first touch so the zeroing faults whole
+/// 2 MiB pages in (with THP set to `madvise`, the common default, nothing else would). The
+/// price is paid once, at allocation: on the development VM faulting 64 MiB of huge pages took
+/// 200-300 ms against 15-50 ms for 4 KiB pages, so only [`SpectrumBuf::new`] (storage meant to be
+/// reused by [`prepare_into`]) asks for them; [`prepare`] and [`SpectrumBuf::from_spectrum`]
+/// allocate plainly.
+fn storage(len: usize) -> Vec<Complex32> {
+    let mut v: Vec<Complex32> = Vec::with_capacity(len);
+    advise_huge_pages(&mut v);
+    v.resize(len, Complex32::new(0.0, 0.0));
+    v
+}
+
+/// `madvise(MADV_HUGEPAGE)` on the whole 2 MiB pages inside `v`'s allocation (advice only: the
+/// contents and the allocation are unchanged, and a refusal changes nothing but the speed).
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
+fn advise_huge_pages(v: &mut Vec<Complex32>) {
+    const HUGE: usize = 2 << 20;
+    let start = v.as_mut_ptr() as usize;
+    let end = start + v.capacity() * core::mem::size_of::<Complex32>();
+    let (a, b) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
+    if b > a {
+        // SAFETY: [a, b) lies inside the allocation `v` owns (page-aligned subrange), and
+        // MADV_HUGEPAGE is advisory: it neither frees nor changes memory, only how the kernel
+        // backs it.
+        unsafe {
+            libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_HUGEPAGE);
+        }
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn advise_huge_pages(_: &mut Vec<Complex32>) {}
+
 impl SpectrumBuf {
-    /// Zeroed storage for `plan` (background 0).
+    /// Zeroed storage for `plan` (background 0), on transparent huge pages where available
+    /// (faster slices; a one-off cost at allocation, see the crate README).
     pub fn new(plan: &Plan) -> SpectrumBuf {
         SpectrumBuf {
             plan: *plan,
-            data: vec![Complex32::new(0.0, 0.0); plan.spectrum_len()],
+            data: storage(plan.spectrum_len()),
             meta: EMPTY,
         }
     }

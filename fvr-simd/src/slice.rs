@@ -503,6 +503,39 @@ impl Default for FastTaps {
     }
 }
 
+/// Asks for the line holding `data[at]` to be brought into L2 (`prefetcht1`): a hint, no load,
+/// nothing happens for an index out of range. See [`FastTaps::prefetch`].
+#[inline(always)]
+#[allow(unsafe_code)]
+pub(crate) fn prefetch(data: &[f32], at: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if at < data.len() {
+        use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T1};
+        // SAFETY: `at` is inside `data`, so the pointer is in bounds; a prefetch reads nothing
+        // into the program and cannot fault.
+        unsafe { _mm_prefetch::<_MM_HINT_T1>(data.as_ptr().add(at).cast::<i8>()) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (data, at);
+}
+
+impl FastTaps {
+    /// Prefetches the first line of each of the `N x N` tap rows this point will load. Issued
+    /// by the walk right after the point's setup, while the rest of the chunk is set up: the
+    /// misses of the whole chunk are then in flight together (a prefetch retires without
+    /// waiting for its line), where the loads alone would wait on them a few points at a time.
+    /// A view's slice touches 1.5-5 MB of the spectrum, nearly all of it not in cache.
+    #[inline(always)]
+    pub(crate) fn prefetch<const N: usize>(&self, data: &[f32]) {
+        for iz in 0..N {
+            let zb = self.base + self.zo[iz] as usize;
+            for iy in 0..N {
+                prefetch(data, zb + self.yo[iy] as usize);
+            }
+        }
+    }
+}
+
 /// The load half of [`Setup::fast_point`].
 #[inline(always)]
 pub fn fast_finish<V: Vector, const N: usize>(data: &[f32], p: &FastTaps) -> Complex32 {
@@ -878,6 +911,91 @@ pub(crate) fn point_frequency(camera: &fvr_core::Camera, su: f64, sv: f64) -> [f
 /// Points per chunk of a row: all setups of a chunk first, then all its loads.
 pub(crate) const CHUNK: usize = 32;
 
+/// One slice point of a walk: column `a`, row `ib` (FFT order, `lv` the extra Nyquist row), its
+/// index in the block's output and its frequency along `up`, `row_frequency(ib) / lv`.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct WalkPoint {
+    pub a: usize,
+    pub ib: usize,
+    pub at: usize,
+    pub sv: f64,
+}
+
+/// Whether the points of a view's slice are walked along `up` (columns) rather than along
+/// `right` (rows): along the image axis whose step moves least across the spectrum's slow
+/// storage axes. Consecutive points share most of their taps either way; what the order
+/// decides is how far apart the *new* taps of each step are. A step along z lands in another
+/// plane (`My (Mx/2+1)` values away: another page for every tap row, which no hardware
+/// prefetcher follows), a step along y in the next row of the same planes (a constant stride
+/// the prefetchers do follow), a step along x in the same rows. `right` is horizontal
+/// (`right[1] = 0` for the usual up vector), so for views near the x axis it points along z
+/// and the row walk jumps planes at every point, while `up` then points along y.
+/// Each point's value is the same in either order (no sums across points).
+pub(crate) fn walk_along_up(camera: &fvr_core::Camera) -> bool {
+    let cost = |v: [f64; 3]| 4.0 * v[2].abs() + v[1].abs();
+    cost(camera.up) < cost(camera.right)
+}
+
+/// Calls `f` with the points of block `cols` (all rows `0..=lv`, output row stride `stride`) in
+/// chunks of at most `chunk <= CHUNK` consecutive points of one walk line: rows of the block in
+/// order when walking along `right`, its columns when `along_up` ([`walk_along_up`]).
+#[inline(always)]
+pub(crate) fn walk_block(
+    camera: &fvr_core::Camera,
+    along_up: bool,
+    cols: std::ops::Range<usize>,
+    stride: usize,
+    chunk: usize,
+    mut f: impl FnMut(&[WalkPoint]),
+) {
+    let lv = camera.lv;
+    let inv_lv = 1.0 / lv as f64;
+    let sv_of = |ib: usize| fvr_core::slice::row_frequency(ib, lv) as f64 * inv_lv;
+    let c0 = cols.start;
+    let mut pts = [WalkPoint::default(); CHUNK];
+    let chunk = chunk.clamp(1, CHUNK);
+    if along_up {
+        let rows = lv + 1;
+        for a in cols {
+            let mut done = 0;
+            while done < rows {
+                let len = chunk.min(rows - done);
+                for (i, p) in pts[..len].iter_mut().enumerate() {
+                    let ib = done + i;
+                    *p = WalkPoint {
+                        a,
+                        ib,
+                        at: ib * stride + (a - c0),
+                        sv: sv_of(ib),
+                    };
+                }
+                f(&pts[..len]);
+                done += len;
+            }
+        }
+    } else {
+        let width = cols.len();
+        for ib in 0..=lv {
+            let sv = sv_of(ib);
+            let mut done = 0;
+            while done < width {
+                let len = chunk.min(width - done);
+                for (i, p) in pts[..len].iter_mut().enumerate() {
+                    let a = c0 + done + i;
+                    *p = WalkPoint {
+                        a,
+                        ib,
+                        at: ib * stride + (a - c0),
+                        sv,
+                    };
+                }
+                f(&pts[..len]);
+                done += len;
+            }
+        }
+    }
+}
+
 /// Fills the block `o` with the plain (real-weight) slice of every spectrum of `datas` (the
 /// channels of one plan: the per-point setup is shared, the loads run once per channel).
 pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
@@ -886,9 +1004,7 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
     camera: &fvr_core::Camera,
     o: BlockOut,
 ) {
-    let (lu, lv) = (camera.lu, camera.lv);
-    let inv_lu = 1.0 / lu as f64;
-    let inv_lv = 1.0 / lv as f64;
+    let inv_lu = 1.0 / camera.lu as f64;
     let mut taps = PointTaps {
         direct: Part::empty(),
         mirrored: Part::empty(),
@@ -896,53 +1012,43 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
     let Some(&first) = datas.first() else {
         return;
     };
-    // Per chunk of a row: first every point's setup (independent iterations, no loads of the
-    // spectrum), then every fast point's w^2 loads and FMAs (addresses already in L1), so the
-    // out-of-order core overlaps points instead of waiting on one point's chain.
+    // Per chunk of a walk line: first every point's setup (independent iterations, no loads of
+    // the spectrum), then every fast point's w^2 loads and FMAs (addresses already in L1), so
+    // the out-of-order core overlaps points instead of waiting on one point's chain.
     let mut fast = [FastTaps::default(); CHUNK];
     let mut slot = [0usize; CHUNK];
     let mut mul = [Complex32::new(1.0, 0.0); CHUNK];
-    let width = o.cols.len();
-    for ib in 0..=lv {
-        let fb = fvr_core::slice::row_frequency(ib, lv);
-        let sv = fb as f64 * inv_lv;
-        let pb = o.pv[ib];
-        let row0 = ib * o.stride;
-        let mut a0 = o.cols.start;
-        let mut done = 0;
-        while done < width {
-            let len = CHUNK.min(width - done);
-            let mut n = 0;
-            for i in 0..len {
-                let a = a0 + i;
-                let k = point_frequency(camera, a as f64 * inv_lu, sv);
-                let m = match &o.shade {
-                    Some(s) => s.at(k) * (o.pu[a] * pb),
-                    None => o.pu[a] * pb,
-                };
-                if setup.fast_setup::<V, N>(first, k, &mut fast[n]) {
-                    slot[n] = i;
-                    mul[n] = m;
-                    n += 1;
-                } else {
-                    let fix = setup.point(k, &mut taps);
-                    for (c, data) in datas.iter().enumerate() {
-                        let v = evaluate::<f32, NV>(data, &taps);
-                        let v = (if fix.flip { v.conj() } else { v }) * fix.sign;
-                        o.out[c * o.chan + row0 + done + i] = v * m;
-                    }
+    let out = o.out;
+    let along_up = walk_along_up(camera);
+    walk_block(camera, along_up, o.cols.clone(), o.stride, CHUNK, |pts| {
+        let mut n = 0;
+        for p in pts {
+            let k = point_frequency(camera, p.a as f64 * inv_lu, p.sv);
+            let m = match &o.shade {
+                Some(s) => s.at(k) * (o.pu[p.a] * o.pv[p.ib]),
+                None => o.pu[p.a] * o.pv[p.ib],
+            };
+            if setup.fast_setup::<V, N>(first, k, &mut fast[n]) {
+                fast[n].prefetch::<N>(first);
+                slot[n] = p.at;
+                mul[n] = m;
+                n += 1;
+            } else {
+                let fix = setup.point(k, &mut taps);
+                for (c, data) in datas.iter().enumerate() {
+                    let v = evaluate::<f32, NV>(data, &taps);
+                    let v = (if fix.flip { v.conj() } else { v }) * fix.sign;
+                    out[c * o.chan + p.at] = v * m;
                 }
             }
-            for (c, data) in datas.iter().enumerate() {
-                let row = &mut o.out[c * o.chan + row0 + done..][..len];
-                for ((t, &i), m) in fast[..n].iter().zip(&slot[..n]).zip(&mul[..n]) {
-                    row[i] = fast_finish::<V, N>(data, t) * m;
-                }
-            }
-            a0 += len;
-            done += len;
         }
-    }
+        for (c, data) in datas.iter().enumerate() {
+            let chan = &mut out[c * o.chan..];
+            for ((t, &at), m) in fast[..n].iter().zip(&slot[..n]).zip(&mul[..n]) {
+                chan[at] = fast_finish::<V, N>(data, t) * m;
+            }
+        }
+    });
 }
 
 #[cfg(test)]
