@@ -23,8 +23,10 @@
 
 // Numerical loops index several arrays by the same tap or axis; iterators would hide that.
 #![allow(clippy::needless_range_loop)]
-// One unsafe function, the unchecked vector load of the slice's inner loop (see
-// `slice::window_n`); everything else is safe code.
+// Three kinds of unsafe, each allowed where it is used and justified there: the unchecked
+// vector load of the slice's inner loop (`slice::window_n`), the tap-row prefetch
+// (`slice::prefetch`) and the huge-page advice of the spectrum storage
+// (`prepare::advise_huge_pages`); everything else is safe code.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -41,3 +43,47 @@ pub mod vfft;
 
 pub use prepare::{prepare, prepare_into, SpectrumBuf};
 pub use render::{Renderer, SpectrumSource};
+
+/// The crate's `unsafe` sites end to end on a volume small enough for Miri
+/// (`cargo +nightly miri test -p fvr-simd --lib unsafe_sites`): the huge-page advice of
+/// `SpectrumBuf::new`, the prefetch and the unchecked loads of the slice, on one and two
+/// threads, against fvr-core.
+#[cfg(test)]
+mod unsafe_sites {
+    use fvr_core::{Background, Frame, ImageSize, Plan, PlanRequest, View};
+
+    #[test]
+    fn unsafe_sites_render_what_fvr_core_renders() {
+        let dims = [6, 5, 7];
+        let volume: Vec<f32> = (0..dims.iter().product::<usize>())
+            .map(|i| ((i * 37 % 11) as f32 - 5.0) * 0.25)
+            .collect();
+        let plan = Plan::new(dims, &PlanRequest::tolerance(1e-3)).unwrap();
+        let mut spectrum = crate::SpectrumBuf::new(&plan);
+        crate::prepare_into(&plan, &volume, Background::Value(0.0), 2, &mut spectrum).unwrap();
+        let size = ImageSize {
+            width: 9,
+            height: 8,
+        };
+        let frame = Frame::plain(View::along([0.3, -0.5, 0.8]), size);
+        let core = spectrum.spectrum().unwrap();
+        let m = plan.memory_for_view(&frame.view, size).unwrap();
+        let mut workspace = vec![num_complex::Complex32::new(0.0, 0.0); m.workspace];
+        let mut want = vec![0.0f32; 72];
+        fvr_core::render(&core, &frame, &mut want, &mut workspace).unwrap();
+        let norm: f64 = want.iter().map(|v| (*v as f64).powi(2)).sum::<f64>().sqrt();
+        assert!(norm > 0.0);
+        for threads in [1, 2] {
+            let mut r = crate::Renderer::new(&spectrum, threads).unwrap();
+            let mut got = vec![f32::NAN; 72];
+            r.render_frame(&frame, &mut got).unwrap();
+            let err: f64 = got
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (*a as f64 - *b as f64).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(err <= 1e-5 * norm, "threads {threads}: {err} of {norm}");
+        }
+    }
+}
