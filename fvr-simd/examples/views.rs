@@ -126,7 +126,7 @@ fn main() {
         let mut total = 0usize;
         let mut p = fvr_simd::slice::FastTaps::default();
         // Distinct 64-byte lines the view's loads touch (each tap row read as the fast path
-        // reads it: 16 floats from its first x tap).
+        // reads it: the 2w floats of its taps, `slice::x_window`).
         let mut seen = vec![0u64; (data.len() * 4 / 64) / 64 + 2];
         let mut lines = 0usize;
         let mut taps = fvr_simd::slice::PointTaps {
@@ -149,7 +149,7 @@ fn main() {
                         for iy in 0..part.y_len {
                             let f0 = 2 * x0 + part.y_offset[iy] + part.z_offset[iz];
                             let b0 = addr0 + 4 * f0;
-                            for l in (b0 / 64)..(b0 + 64).div_ceil(64) {
+                            for l in (b0 / 64)..(b0 + 8 * setup.width()).div_ceil(64) {
                                 let l = l - addr0 / 64;
                                 if l / 64 < seen.len() && seen[l / 64] & (1 << (l % 64)) == 0 {
                                     seen[l / 64] |= 1 << (l % 64);

@@ -31,7 +31,7 @@ use crate::lsq::{CueTable, LsAxis};
 use crate::prepare::SpectrumBuf;
 use crate::rfft::RealLine;
 use crate::slice::{fill_block, BlockOut, Setup, Shading};
-use crate::team::{share, Team};
+use crate::team::Team;
 use crate::vfft::{row_vectors, Direction, VPlan};
 use fvr_core::camera::box_chord;
 use fvr_core::error::Buffer;
@@ -63,7 +63,7 @@ impl<'a> SpectrumSource<'a> for &'a SpectrumBuf {
     }
 }
 
-/// One thread's column block of the slice (all channels).
+/// One column block of the slice (all channels), filled by whichever thread claims it.
 #[derive(Default)]
 struct Block {
     cols: std::ops::Range<usize>,
@@ -75,9 +75,17 @@ struct Block {
     scratch: Vec<f32x8>,
     /// A copy of `data` kept by the benchmark hooks.
     saved: Vec<f32x8>,
-    /// Seconds this block's thread spent in the last phase 1.
-    busy: f64,
 }
+
+/// Vectors (4 columns each) per column block of the slice. Phase 1 hands the blocks out one at
+/// a time to whichever thread is free: a view's cost is far from even across its columns (the
+/// points near the Hermitian plane `kx = 0` or the x Nyquist take the general path, and the
+/// share of new spectrum lines per point varies), so halving the columns between two threads
+/// left one waiting 10-40% of the slice time on many views. Blocks of 16 columns keep the
+/// imbalance to a fraction of one block, and each block's column FFTs still batch 4 vectors.
+/// Fixed, not per thread count: every point's value and every column FFT are the same with 1,
+/// 2 or 3 threads, bit for bit.
+const BLOCK_VECTORS: usize = 4;
 
 /// One thread's buffers for the row transforms.
 #[derive(Default)]
@@ -85,6 +93,8 @@ struct Rows {
     spec: Vec<Complex32>,
     packed: Vec<Complex32>,
     fft: Vec<Complex32>,
+    /// Seconds this thread spent in the last phase 1 (the blocks it claimed).
+    busy1: f64,
     /// Seconds this thread spent in the last phase 2.
     busy: f64,
 }
@@ -216,7 +226,7 @@ impl<'a> Renderer<'a> {
             setup: Setup::new(first),
             spectra,
             team,
-            blocks: (0..t).map(|_| RwLock::new(Block::default())).collect(),
+            blocks: Vec::new(),
             rows: (0..t).map(|_| Rows::default()).collect(),
             planner: FftPlanner::new(),
             plans: Vec::new(),
@@ -357,11 +367,7 @@ impl<'a> Renderer<'a> {
     /// what an uncontended run would take.
     #[doc(hidden)]
     pub fn bench_busy(&self) -> Vec<[f64; 2]> {
-        self.blocks
-            .iter()
-            .zip(&self.rows)
-            .map(|(b, r)| [read(b).busy, r.busy])
-            .collect()
+        self.rows.iter().map(|r| [r.busy1, r.busy]).collect()
     }
 
     /// Saves the slice blocks phase 1 left, for [`Renderer::bench_image`].
@@ -465,10 +471,14 @@ impl<'a> Renderer<'a> {
             Complex32::new(ph.cos() as f32, ph.sin() as f32) * scale
         }));
         let threads = self.team.threads();
-        for (t, b) in self.blocks.iter_mut().enumerate() {
+        let nblocks = cols.div_ceil(4 * BLOCK_VECTORS);
+        if self.blocks.len() < nblocks {
+            self.blocks.resize_with(nblocks, Default::default);
+        }
+        for (i, b) in self.blocks.iter_mut().enumerate() {
             let b = b.get_mut().unwrap_or_else(|e| e.into_inner());
-            let r = share(cols.div_ceil(4), threads, t);
-            b.cols = (4 * r.start).min(cols)..(4 * r.end).min(cols);
+            let start = i * 4 * BLOCK_VECTORS;
+            b.cols = start.min(cols)..(start + 4 * BLOCK_VECTORS).min(cols);
             b.v = row_vectors(b.cols.len()).max(1);
             grow(&mut b.data, channels * (lv + 1) * b.v);
             grow(&mut b.scratch, lv * b.v);
@@ -493,7 +503,7 @@ impl<'a> Renderer<'a> {
             line,
             pu: &self.pu,
             pv: &self.pv,
-            blocks: &self.blocks,
+            blocks: &self.blocks[..nblocks],
             dims: self.spectra[0].plan().dims(),
             backgrounds: &backgrounds,
             job,
@@ -519,8 +529,17 @@ impl<'a> Renderer<'a> {
             .zip(outs)
             .enumerate()
             .map(|(t, (r, o))| (t, r, o));
+        let next = std::sync::atomic::AtomicUsize::new(0);
         let work = |(t, rows, out): (usize, &mut Rows, Vec<&mut [f32]>)| {
-            ctx.phase1(t);
+            let start = std::time::Instant::now();
+            loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if i >= nblocks {
+                    break;
+                }
+                ctx.phase1(i);
+            }
+            rows.busy1 = start.elapsed().as_secs_f64();
             if threads > 1 {
                 barrier.wait();
             }
@@ -695,15 +714,13 @@ fn read(b: &RwLock<Block>) -> std::sync::RwLockReadGuard<'_, Block> {
 }
 
 impl ViewCtx<'_, '_> {
-    /// Phase 1 for block `t`: slice, symmetrise, column FFTs (every channel).
-    fn phase1(&self, t: usize) {
-        let Some(lock) = self.blocks.get(t) else {
+    /// Phase 1 for block `i`: slice, symmetrise, column FFTs (every channel).
+    fn phase1(&self, i: usize) {
+        let Some(lock) = self.blocks.get(i) else {
             return;
         };
         let mut guard = lock.write().unwrap_or_else(|e| e.into_inner());
         let b = &mut *guard;
-        let start = std::time::Instant::now();
-        b.busy = 0.0;
         if b.cols.is_empty() {
             return;
         }
@@ -736,7 +753,6 @@ impl ViewCtx<'_, '_> {
                 self.column.run(d, &mut b.scratch, b.v, lv);
             }
         }
-        b.busy = start.elapsed().as_secs_f64();
     }
 
     /// The slice values of block `o` by the job's kernels.

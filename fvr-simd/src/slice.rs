@@ -325,7 +325,7 @@ pub unsafe fn window_n<W: Weight, V: Vector, const N: usize, const NV: usize>(
                 // SAFETY: `at + V::FLOATS * (k + 1) <= base + max z offset + max y offset +
                 // V::FLOATS * NV`, which the caller checked is at most `data.len()` (the
                 // contract of this function).
-                let row = unsafe { load_unchecked::<V>(data, at + V::FLOATS * k) };
+                let row = unsafe { x_window::<V, N>(data, at + V::FLOATS * k) };
                 *p = W::fma(*p, row, y_weight[iy]);
             }
         }
@@ -398,6 +398,49 @@ pub unsafe fn window_taps<W: Weight, V: Vector, const NV: usize>(
     acc
 }
 
+/// The complex value index (tap) held by complex lane `lane` of an x window of `n` taps loaded
+/// by [`x_window`] into a vector of `floats` lanes; `None` for a lane that repeats a tap the
+/// lower half already holds (its weight must be zero).
+pub const fn x_window_tap(floats: usize, n: usize, lane: usize) -> Option<usize> {
+    if floats == 16 && n > 4 && n < 8 && lane >= 4 {
+        let tap = lane + n - 8;
+        if tap >= 4 {
+            Some(tap)
+        } else {
+            None
+        }
+    } else {
+        Some(lane)
+    }
+}
+
+/// An x window of `N` complex taps from `at` as one vector. A 16-lane vector with `4 < N < 8`
+/// is loaded as two overlapping halves, taps `0..4` and `N - 4 .. N`, so the load touches only
+/// the 64-byte lines of the `2N` floats it needs (one full 64-byte load from an unaligned `at`
+/// touches two lines 7 times in 8; the `N` taps need two 4 times in 8 at `N = 5`): in a cold
+/// view the lines, not the arithmetic, set the time. [`x_window_tap`] says which tap each lane
+/// holds.
+///
+/// # Safety
+///
+/// `at + V::FLOATS <= data.len()`.
+#[inline(always)]
+#[allow(unsafe_code)]
+pub(crate) unsafe fn x_window<V: Vector, const N: usize>(data: &[f32], at: usize) -> V {
+    if V::FLOATS == 16 && N > 4 && N < 8 {
+        // SAFETY: both halves end by `at + 16 <= data.len()` (`2N - 8 < 8`).
+        unsafe {
+            V::from_halves(
+                load_unchecked::<f32x8>(data, at),
+                load_unchecked::<f32x8>(data, at + 2 * N - 8),
+            )
+        }
+    } else {
+        // SAFETY: the caller's contract.
+        unsafe { load_unchecked::<V>(data, at) }
+    }
+}
+
 /// `V::FLOATS` floats of `data` from `at`, without a bounds check.
 ///
 /// # Safety
@@ -464,6 +507,9 @@ pub struct Setup {
     /// `coeffs[d][p][h]`: coefficients of `v^p` for taps `8h .. 8h + 8` of axis d (the plan's
     /// per-axis least-squares weights; a lower-degree axis is padded with zero coefficients).
     coeffs: [[[f32x8; 2]; MAX_DEGREE + 1]; 3],
+    /// `coeffs` with the x axis's taps in the lanes [`x_window`] loads them into (`wx` of the
+    /// fast path).
+    fast_coeffs: [[[f32x8; 2]; MAX_DEGREE + 1]; 3],
     /// All ones in the lanes of real taps (`t < width`).
     valid: i32x8,
     /// Every float offset into the spectrum fits an i32 (the fast path computes them so).
@@ -520,7 +566,9 @@ pub(crate) fn prefetch(data: &[f32], at: usize) {
 }
 
 impl FastTaps {
-    /// Prefetches the first line of each of the `N x N` tap rows this point will load. Issued
+    /// Prefetches the lines of each of the `N x N` tap rows this point will load (the first
+    /// and the last of the row's `2N` floats: a row of 5 or more taps straddles two lines about
+    /// half the time, and leaving the second to the load itself cost ~15% of a cold view). Issued
     /// by the walk right after the point's setup, while the rest of the chunk is set up: the
     /// misses of the whole chunk are then in flight together (a prefetch retires without
     /// waiting for its line), where the loads alone would wait on them a few points at a time.
@@ -530,7 +578,9 @@ impl FastTaps {
         for iz in 0..N {
             let zb = self.base + self.zo[iz] as usize;
             for iy in 0..N {
-                prefetch(data, zb + self.yo[iy] as usize);
+                let at = zb + self.yo[iy] as usize;
+                prefetch(data, at);
+                prefetch(data, at + 2 * N - 1);
             }
         }
     }
@@ -606,6 +656,13 @@ impl Setup {
                 }
             }
         }
+        let mut fast_coeffs = coeffs;
+        for (p, c) in fast_coeffs[0].iter_mut().enumerate() {
+            let taps = coeffs[0][p][0].to_array();
+            c[0] = f32x8::new(core::array::from_fn(|lane| {
+                x_window_tap(16, table.width(), lane).map_or(0.0, |t| taps[t])
+            }));
+        }
         let signs = spectrum.period_signs();
         Setup {
             grid: [g[0] as i64, g[1] as i64, g[2] as i64],
@@ -620,6 +677,7 @@ impl Setup {
             tap_vectors: if table.width() <= 8 { 1 } else { 2 },
             degree,
             coeffs,
+            fast_coeffs,
             valid: i32x8::new(
                 [0, 1, 2, 3, 4, 5, 6, 7].map(|t| if t < table.width() { -1 } else { 0 }),
             ),
@@ -720,7 +778,7 @@ impl Setup {
             return false;
         }
         // Horner, the three axes interleaved, unrolled for the plan's degree.
-        let c = &self.coeffs;
+        let c = &self.fast_coeffs;
         let [wx, wy, wz] = match self.degree {
             4 => horner3::<4>(c, v),
             5 => horner3::<5>(c, v),
@@ -1116,12 +1174,18 @@ mod tests {
         partc.z_len = 5;
         let (r, c) = (real.to_complex(), cplx.to_complex());
         for lane in 0..8 {
-            // One x tap of weight 1 at column base/2 + lane picks out that lane.
+            // The overlapping halves of `x_window`: lanes 4..8 hold taps 1..5 (tap 4 new).
+            let held = if lane < 4 { lane } else { lane - 3 };
+            assert_eq!(
+                x_window_tap(16, 5, lane),
+                (lane < 4 || held == 4).then_some(held)
+            );
+            // One x tap of weight 1 at the held column picks out that lane.
             part.x_len = 1;
-            part.x_index[0] = base / 2 + lane;
+            part.x_index[0] = base / 2 + held;
             part.x_weight[0] = 1.0;
             partc.x_len = 1;
-            partc.x_index[0] = base / 2 + lane;
+            partc.x_index[0] = base / 2 + held;
             partc.x_weight[0] = Complex32::new(1.0, 0.0);
             let want = accumulate_scalar(&data, &part);
             let wantc = accumulate_scalar(&data, &partc);
