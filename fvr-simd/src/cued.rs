@@ -27,8 +27,8 @@
 
 use crate::simd::Vector;
 use crate::slice::{
-    evaluate, point_frequency, walk_along_up, walk_block, window_taps, BlockOut, Part, PointFix,
-    PointTaps, Weight, CHUNK,
+    evaluate, fold_x, point_frequency, walk_along_up, walk_block, window_taps, BlockOut, Part,
+    PointFix, PointTaps, Weight, CHUNK,
 };
 use fvr_core::kernel::table::MAX_WIDTH;
 use fvr_core::slice::AxisKernel;
@@ -164,19 +164,7 @@ where
         if !self.fits_i32 {
             return false;
         }
-        let (k0, sign) = if k[0].abs() < 0.5 {
-            (k[0], 1.0f32)
-        } else {
-            let shift = k[0].round();
-            let odd = self.negative[0] && (shift as i64) % 2 != 0;
-            (k[0] - shift, if odd { -1.0 } else { 1.0 })
-        };
-        let flip = k0 < 0.0;
-        let k = if flip {
-            [-k0, -k[1], -k[2]]
-        } else {
-            [k0, k[1], k[2]]
-        };
+        let (k, flip, sign) = fold_x(k, self.negative[0]);
         let mut start = [0i64; 3];
         let mut u = [0.0f32; 3];
         for d in 0..3 {
@@ -248,17 +236,7 @@ where
     /// The taps of the point at frequency `k`, fvr-core's `Interpolator::at` decomposed:
     /// `Q(k) = sign * flip?(direct + conj mirrored)`.
     pub fn point(&self, k: [f64; 3], taps: &mut PointTaps<A::W>) -> PointFix {
-        let shift = k[0].round();
-        let sign = if self.negative[0] && (shift as i64) % 2 != 0 {
-            -1.0f32
-        } else {
-            1.0
-        };
-        let mut k = [k[0] - shift, k[1], k[2]];
-        let flip = k[0] < 0.0;
-        if flip {
-            k = [-k[0], -k[1], -k[2]];
-        }
+        let (k, flip, sign) = fold_x(k, self.negative[0]);
         let mut start = [0i64; 3];
         let mut weights = [[A::W::default(); MAX_WIDTH]; 3];
         for d in 0..3 {

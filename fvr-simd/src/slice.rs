@@ -606,6 +606,29 @@ pub fn fast_finish<V: Vector, const N: usize>(data: &[f32], p: &FastTaps) -> Com
     v * p.sign
 }
 
+/// fvr-core's `Interpolator::at` rule for the x axis of a slice point: kx is wrapped into
+/// [-1/2, 1/2] (one period sign per unit shift when the x period sign is negative, i.e.
+/// `negative_x`), then `Q(k) = conj Q(-k)` brings it to kx >= 0. Returns the folded
+/// frequency, whether to conjugate the value (`flip`) and the sign to multiply it by.
+#[inline(always)]
+pub(crate) fn fold_x(k: [f64; 3], negative_x: bool) -> ([f64; 3], bool, f32) {
+    // x wrap: shift by round(kx) (0 whenever |kx| < 1/2, the common case).
+    let (k0, sign) = if k[0].abs() < 0.5 {
+        (k[0], 1.0f32)
+    } else {
+        let shift = k[0].round();
+        let odd = negative_x && (shift as i64) % 2 != 0;
+        (k[0] - shift, if odd { -1.0 } else { 1.0 })
+    };
+    let flip = k0 < 0.0;
+    let k = if flip {
+        [-k0, -k[1], -k[2]]
+    } else {
+        [k0, k[1], k[2]]
+    };
+    (k, flip, sign)
+}
+
 /// The integer value of an integral f64 of magnitude below 2^51, by the 1.5 * 2^52 trick
 /// (three instructions, where `as i64` saturates in six). Garbage for other inputs, which the
 /// callers' range checks then reject.
@@ -751,20 +774,7 @@ impl Setup {
         if N > 8 || 2 * N > V::FLOATS || N != self.width || !self.fits_i32 {
             return false;
         }
-        // x wrap: shift by round(kx) (0 whenever |kx| < 1/2, the common case).
-        let (k0, sign) = if k[0].abs() < 0.5 {
-            (k[0], 1.0f32)
-        } else {
-            let shift = k[0].round();
-            let odd = self.negative[0] && (shift as i64) % 2 != 0;
-            (k[0] - shift, if odd { -1.0 } else { 1.0 })
-        };
-        let flip = k0 < 0.0;
-        let k = if flip {
-            [-k0, -k[1], -k[2]]
-        } else {
-            [k0, k[1], k[2]]
-        };
+        let (k, flip, sign) = fold_x(k, self.negative[0]);
         let half = N as f64 * 0.5;
         let mut start = [0i64; 3];
         let mut v = [ZERO; 3];
@@ -852,17 +862,7 @@ impl Setup {
     #[inline(always)]
     pub fn point(&self, k: [f64; 3], taps: &mut PointTaps<f32>) -> PointFix {
         let w = self.width;
-        let shift = k[0].round();
-        let sign = if self.negative[0] && (shift as i64) % 2 != 0 {
-            -1.0f32
-        } else {
-            1.0
-        };
-        let mut k = [k[0] - shift, k[1], k[2]];
-        let flip = k[0] < 0.0;
-        if flip {
-            k = [-k[0], -k[1], -k[2]];
-        }
+        let (k, flip, sign) = fold_x(k, self.negative[0]);
         let mut start = [0i64; 3];
         let mut weights = [[0.0f32; MAX_WIDTH]; 3];
         for d in 0..3 {
