@@ -125,6 +125,7 @@ fn main() {
         let mut general = 0usize;
         let mut total = 0usize;
         let mut p = fvr_simd::slice::FastTaps::default();
+        let mut pair = [fvr_simd::slice::FastTaps::default(); 2];
         // Distinct 64-byte lines the view's loads touch (each tap row read as the fast path
         // reads it: the 2w floats of its taps, `slice::x_window`).
         let mut seen = vec![0u64; (data.len() * 4 / 64) / 64 + 2];
@@ -167,7 +168,9 @@ fn main() {
                 let su = a as f64 / lu as f64;
                 let kf = [0, 1, 2].map(|d| su * cam.right[d] + sv * cam.up[d]);
                 total += 1;
-                if !setup.fast_setup::<f32x16, 5>(data, kf, &mut p) {
+                if !setup.fast_setup::<f32x16, 5>(data, kf, &mut p)
+                    && setup.fast_setup_mirrored::<f32x16, 5>(data, kf, &mut pair) == 0
+                {
                     general += 1;
                 }
             }

@@ -510,6 +510,11 @@ pub struct Setup {
     /// `coeffs` with the x axis's taps in the lanes [`x_window`] loads them into (`wx` of the
     /// fast path).
     fast_coeffs: [[[f32x8; 2]; MAX_DEGREE + 1]; 3],
+    /// For a point whose x window crosses kx = 0 by `s` taps (`start = -s`, `0 < s < w`),
+    /// `[s][0]` the x coefficients of its direct window read from x = 0 and `[s][1]` those of
+    /// its mirrored window read from x = 1, each in [`x_window`]'s lanes (zero where the lane
+    /// is not one of that window's taps). See [`Setup::fast_setup_mirrored`].
+    mirror_coeffs: [[[f32x8; MAX_DEGREE + 1]; 2]; 8],
     /// All ones in the lanes of real taps (`t < width`).
     valid: i32x8,
     /// Every float offset into the spectrum fits an i32 (the fast path computes them so).
@@ -650,6 +655,15 @@ fn horner3<const D: usize>(c: &[[[f32x8; 2]; MAX_DEGREE + 1]; 3], v: [f32x8; 3])
     w
 }
 
+/// The start of a fast point's setup ([`Setup::fast_setup`]).
+#[derive(Clone, Copy)]
+struct FastStart {
+    start: [i64; 3],
+    v: [f32x8; 3],
+    flip: bool,
+    sign: f32,
+}
+
 /// What [`Setup::point`] returns besides the taps: conjugate the sum (Hermitian flip), and the
 /// x period sign.
 #[derive(Clone, Copy, Debug)]
@@ -686,6 +700,24 @@ impl Setup {
                 x_window_tap(16, table.width(), lane).map_or(0.0, |t| taps[t])
             }));
         }
+        // Window position `pos` from x = 0 holds tap `pos + s`; from x = 1, the mirrored tap
+        // `j = -(1 + pos)`, i.e. tap `s - 1 - pos`.
+        let mut mirror_coeffs = [[[ZERO; MAX_DEGREE + 1]; 2]; 8];
+        for (sh, sets) in mirror_coeffs.iter_mut().enumerate().skip(1) {
+            for (p, c) in coeffs[0].iter().enumerate() {
+                let taps = c[0].to_array();
+                let lanes = |tap_of: &dyn Fn(usize) -> Option<usize>| {
+                    f32x8::new(core::array::from_fn(|lane| {
+                        x_window_tap(16, table.width(), lane)
+                            .and_then(tap_of)
+                            .filter(|&t| t < table.width().min(8))
+                            .map_or(0.0, |t| taps[t])
+                    }))
+                };
+                sets[0][p] = lanes(&|pos| Some(pos + sh));
+                sets[1][p] = lanes(&|pos| (pos < sh).then(|| sh - 1 - pos));
+            }
+        }
         let signs = spectrum.period_signs();
         Setup {
             grid: [g[0] as i64, g[1] as i64, g[2] as i64],
@@ -701,6 +733,7 @@ impl Setup {
             degree,
             coeffs,
             fast_coeffs,
+            mirror_coeffs,
             valid: i32x8::new(
                 [0, 1, 2, 3, 4, 5, 6, 7].map(|t| if t < table.width() { -1 } else { 0 }),
             ),
@@ -739,8 +772,17 @@ impl Setup {
     /// every spectrum offset fits an i32).
     #[inline(always)]
     fn taps8(&self, d: usize, start: i64, w: f32x8) -> ([i32; 8], [f32; 8], usize) {
+        self.taps8_at(
+            d,
+            i32x8::splat(start as i32) + i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]),
+            w,
+        )
+    }
+
+    /// [`Setup::taps8`] for the frequencies `j` (per lane), e.g. the mirrored `-(start + t)`.
+    #[inline(always)]
+    fn taps8_at(&self, d: usize, j: i32x8, w: f32x8) -> ([i32; 8], [f32; 8], usize) {
         let m = self.grid[d] as i32;
-        let j = i32x8::splat(start as i32) + i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
         let off = (j & i32x8::splat(m - 1)) * i32x8::splat(self.stride[d] as i32);
         let q = (j + i32x8::splat(m / 2)) >> self.log2[d];
         let sign = (q & i32x8::splat(if self.negative[d] { 1 } else { 0 })) << 31u32;
@@ -771,8 +813,19 @@ impl Setup {
         k: [f64; 3],
         out: &mut FastTaps,
     ) -> bool {
-        if N > 8 || 2 * N > V::FLOATS || N != self.width || !self.fits_i32 {
+        let Some(at) = self.fast_start::<V, N>(k) else {
             return false;
+        };
+        self.fast_direct::<V, N>(data, at, out)
+    }
+
+    /// What every fast point needs first: the folded frequency's tap starts, the Horner
+    /// arguments `2u - 1` per axis, the flip and the sign; `None` if the fast path cannot
+    /// take width `N` with vectors `V` at all.
+    #[inline(always)]
+    fn fast_start<V: Vector, const N: usize>(&self, k: [f64; 3]) -> Option<FastStart> {
+        if N > 8 || 2 * N > V::FLOATS || N != self.width || !self.fits_i32 {
+            return None;
         }
         let (k, flip, sign) = fold_x(k, self.negative[0]);
         let half = N as f64 * 0.5;
@@ -784,6 +837,28 @@ impl Setup {
             start[d] = exact_int(j0);
             v[d] = f32x8::splat(2.0 * ((j0 - p) as f32) - 1.0);
         }
+        Some(FastStart {
+            start,
+            v,
+            flip,
+            sign,
+        })
+    }
+
+    /// The fast setup of a point whose x taps all lie in the stored half (no mirror, no wrap).
+    #[inline(always)]
+    fn fast_direct<V: Vector, const N: usize>(
+        &self,
+        data: &[f32],
+        at: FastStart,
+        out: &mut FastTaps,
+    ) -> bool {
+        let FastStart {
+            start,
+            v,
+            flip,
+            sign,
+        } = at;
         if start[0] < 0 || start[0] + N as i64 - 1 > self.grid[0] / 2 {
             return false;
         }
@@ -833,6 +908,85 @@ impl Setup {
             sign,
         };
         true
+    }
+
+    /// The fast path of a point whose `N` x taps cross kx = 0 (`-N < start < 0`: within
+    /// `w/2` grid steps of the Hermitian plane, about 2% of a slice's points, all of them for
+    /// a view along x), as two fast windows with real weights: the direct taps `j >= 0` read
+    /// from x = 0, and the mirrored ones `j < 0` read at `-j` (x = 1.., rows `-jy`, `-jz`)
+    /// with the window's sum conjugated (`Q = direct + conj(mirrored)`, `G(-j) = conj G(j)`),
+    /// which is the second entry's flip toggled. Returns the entries written to `out` (2), or
+    /// 0 when the point needs the general path. Same taps and weights as [`Setup::point`].
+    #[inline(always)]
+    pub fn fast_setup_mirrored<V: Vector, const N: usize>(
+        &self,
+        data: &[f32],
+        k: [f64; 3],
+        out: &mut [FastTaps; 2],
+    ) -> usize {
+        let Some(FastStart {
+            start,
+            v,
+            flip,
+            sign,
+        }) = self.fast_start::<V, N>(k)
+        else {
+            return 0;
+        };
+        // Both windows inside the stored half: the direct taps end by Mx/2, and so do the
+        // mirrored ones (on grids of 4 or 8 x cells a window can wrap as well as mirror).
+        let half_x = self.grid[0] / 2;
+        if start[0] >= 0
+            || start[0] <= -(N as i64)
+            || start[0] + N as i64 - 1 > half_x
+            || -start[0] > half_x
+        {
+            return 0;
+        }
+        let shift = (-start[0]) as usize;
+        let horner = |c: &[f32x8; MAX_DEGREE + 1], v: f32x8| {
+            let mut w = c[self.degree];
+            for p in (0..self.degree).rev() {
+                w = w.mul_add(v, c[p]);
+            }
+            w
+        };
+        let axis = |d: usize| -> [f32x8; MAX_DEGREE + 1] {
+            core::array::from_fn(|p| self.fast_coeffs[d][p][0])
+        };
+        let (wy, wz) = (horner(&axis(1), v[1]), horner(&axis(2), v[2]));
+        let sets = &self.mirror_coeffs[shift.min(7)];
+        let lanes = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
+        let (yo, yw, ymax) = self.taps8(1, start[1], wy);
+        let (zo, zw, zmax) = self.taps8(2, start[2], wz);
+        let (myo, myw, mymax) = self.taps8_at(1, -(i32x8::splat(start[1] as i32) + lanes), wy);
+        let (mzo, mzw, mzmax) = self.taps8_at(2, -(i32x8::splat(start[2] as i32) + lanes), wz);
+        if 2 + ymax.max(mymax) + zmax.max(mzmax) + V::FLOATS > data.len() {
+            return 0;
+        }
+        out[0] = FastTaps {
+            base: 0,
+            len: data.len(),
+            yo,
+            zo,
+            yw,
+            zw,
+            wx: horner(&sets[0], v[0]),
+            flip,
+            sign,
+        };
+        out[1] = FastTaps {
+            base: 2,
+            len: data.len(),
+            yo: myo,
+            zo: mzo,
+            yw: myw,
+            zw: mzw,
+            wx: horner(&sets[1], v[0]),
+            flip: !flip,
+            sign,
+        };
+        2
     }
 
     /// Taps of y or z for frequencies `mirror * (start + t)`: storage offsets, signed weights.
@@ -1073,9 +1227,13 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
     // Per chunk of a walk line: first every point's setup (independent iterations, no loads of
     // the spectrum), then every fast point's w^2 loads and FMAs (addresses already in L1), so
     // the out-of-order core overlaps points instead of waiting on one point's chain.
-    let mut fast = [FastTaps::default(); CHUNK];
-    let mut slot = [0usize; CHUNK];
-    let mut mul = [Complex32::new(1.0, 0.0); CHUNK];
+    // Up to two fast entries per point (a window crossing kx = 0 is two); `add`: the entry
+    // adds to its point's value instead of setting it.
+    let mut fast = [FastTaps::default(); 2 * CHUNK];
+    let mut slot = [0usize; 2 * CHUNK];
+    let mut mul = [Complex32::new(1.0, 0.0); 2 * CHUNK];
+    let mut add = [false; 2 * CHUNK];
+    let mut pair = [FastTaps::default(); 2];
     let out = o.out;
     let along_up = walk_along_up(camera);
     walk_block(camera, along_up, o.cols.clone(), o.stride, CHUNK, |pts| {
@@ -1090,7 +1248,17 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
                 fast[n].prefetch::<N>(first);
                 slot[n] = p.at;
                 mul[n] = m;
+                add[n] = false;
                 n += 1;
+            } else if setup.fast_setup_mirrored::<V, N>(first, k, &mut pair) == 2 {
+                for (i, t) in pair.iter().enumerate() {
+                    t.prefetch::<N>(first);
+                    fast[n] = *t;
+                    slot[n] = p.at;
+                    mul[n] = m;
+                    add[n] = i == 1;
+                    n += 1;
+                }
             } else {
                 let fix = setup.point(k, &mut taps);
                 for (c, data) in datas.iter().enumerate() {
@@ -1102,8 +1270,14 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
         }
         for (c, data) in datas.iter().enumerate() {
             let chan = &mut out[c * o.chan..];
-            for ((t, &at), m) in fast[..n].iter().zip(&slot[..n]).zip(&mul[..n]) {
-                chan[at] = fast_finish::<V, N>(data, t) * m;
+            for (((t, &at), m), &add) in fast[..n]
+                .iter()
+                .zip(&slot[..n])
+                .zip(&mul[..n])
+                .zip(&add[..n])
+            {
+                let v = fast_finish::<V, N>(data, t) * m;
+                chan[at] = if add { chan[at] + v } else { v };
             }
         }
     });
@@ -1191,6 +1365,78 @@ mod tests {
             let wantc = accumulate_scalar(&data, &partc);
             assert!((r[lane] - want).norm() < 1e-5, "lane {lane}");
             assert!((c[lane] - wantc).norm() < 1e-5, "lane {lane}");
+        }
+    }
+
+    /// Points whose x window crosses kx = 0: the two fast windows of
+    /// `fast_setup_mirrored` sum to the general path's value, for every fast width (f32x8
+    /// and the overlapping f32x16 halves), both flips, odd and even grids' period signs.
+    #[test]
+    fn mirrored_fast_windows_match_the_general_path() {
+        use fvr_core::{Background, Plan, PlanRequest};
+        fn check<V: Vector, const N: usize>(plan: &Plan, dims: [usize; 3]) {
+            let volume: Vec<f32> = (0..dims.iter().product::<usize>())
+                .map(|i| ((i * 7919 % 1013) as f32 - 500.0) * 1e-3)
+                .collect();
+            let mut buf = crate::SpectrumBuf::new(plan);
+            crate::prepare_into(plan, &volume, Background::Value(0.0), 1, &mut buf).unwrap();
+            let spec = buf.spectrum().unwrap();
+            let setup = Setup::new(&spec);
+            let data: &[f32] = bytemuck::cast_slice(spec.data());
+            let mx = plan.grid()[0] as f64;
+            let mut taps = PointTaps {
+                direct: Part::empty(),
+                mirrored: Part::empty(),
+            };
+            let mut pair = [FastTaps::default(); 2];
+            let mut hits = 0;
+            for i in 0..400 {
+                let f = i as f64 * 0.618_034 % 1.0;
+                // kx within w/2 grid steps of 0, of either sign; ky, kz anywhere.
+                let kx = (f - 0.5) * N as f64 / mx;
+                let k = [
+                    kx,
+                    (i as f64 * 0.377) % 1.0 - 0.5,
+                    (i as f64 * 0.291) % 1.0 - 0.5,
+                ];
+                let fix = setup.point(k, &mut taps);
+                let want = evaluate::<f32, 4>(data, &taps);
+                let want = (if fix.flip { want.conj() } else { want }) * fix.sign;
+                if setup.fast_setup_mirrored::<V, N>(data, k, &mut pair) == 2 {
+                    hits += 1;
+                    let got =
+                        fast_finish::<V, N>(data, &pair[0]) + fast_finish::<V, N>(data, &pair[1]);
+                    assert!(
+                        (got - want).norm() <= 1e-5 * (1.0 + want.norm()),
+                        "w {N}, k {k:?}: {got} vs {want}"
+                    );
+                }
+            }
+            assert!(hits > 100, "w {N}: only {hits} mirrored points");
+        }
+        use wide::f32x16;
+        let mut widths = Vec::new();
+        for dims in [[16, 12, 14], [15, 13, 11]] {
+            for eps in [
+                1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7,
+            ] {
+                let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+                let w = plan.table().width();
+                widths.push(w);
+                match w {
+                    2 => check::<f32x8, 2>(&plan, dims),
+                    3 => check::<f32x8, 3>(&plan, dims),
+                    4 => check::<f32x8, 4>(&plan, dims),
+                    5 => check::<f32x16, 5>(&plan, dims),
+                    6 => check::<f32x16, 6>(&plan, dims),
+                    7 => check::<f32x16, 7>(&plan, dims),
+                    8 => check::<f32x16, 8>(&plan, dims),
+                    _ => {}
+                }
+            }
+        }
+        for w in 3..=8 {
+            assert!(widths.contains(&w), "width {w} not covered: {widths:?}");
         }
     }
 
