@@ -24,7 +24,8 @@
 // Numerical loops index several arrays by the same tap or axis; iterators would hide that.
 #![allow(clippy::needless_range_loop)]
 // Three kinds of unsafe, each allowed where it is used and justified there: the unchecked
-// vector load of the slice's inner loop (`slice::window_n`), the tap-row prefetch
+// vector loads of the slice's inner loop (`slice::window_n` via `slice::x_window`,
+// `slice::window_taps`), the tap-row prefetch
 // (`slice::prefetch`) and the huge-page advice of the spectrum storage
 // (`prepare::advise_huge_pages`); everything else is safe code.
 #![deny(unsafe_code)]

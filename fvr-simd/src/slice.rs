@@ -1372,6 +1372,7 @@ mod tests {
     /// `fast_setup_mirrored` sum to the general path's value, for every fast width (f32x8
     /// and the overlapping f32x16 halves), both flips, odd and even grids' period signs.
     #[test]
+    #[cfg_attr(miri, ignore = "plans and prepares spectra: hours under Miri")]
     fn mirrored_fast_windows_match_the_general_path() {
         use fvr_core::{Background, Plan, PlanRequest};
         fn check<V: Vector, const N: usize>(plan: &Plan, dims: [usize; 3]) {

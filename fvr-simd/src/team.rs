@@ -3,9 +3,11 @@
 //! Each region (a prepare pass, or one whole view: its two phases are joined by a barrier
 //! inside one region) spawns its helper threads with `std::thread::scope`, which lets them borrow
 //! the spectrum, the blocks and the image safely. The calling thread always takes the first
-//! share, so one thread means no spawn and no synchronisation at all. Shares are fixed by
-//! index, never stolen or rebalanced, and no output element depends on which thread computed it:
-//! results are bitwise independent of the schedule and of the thread count.
+//! share, so one thread means no spawn and no synchronisation at all. A view's slice columns
+//! are cut into fixed blocks that the threads claim one at a time (`render`'s
+//! `BLOCK_VECTORS`); everything else is shared out by index. No output element depends on
+//! which thread computed it: results are bitwise independent of the schedule and of the thread
+//! count.
 //!
 //! Why not a persistent pool: a rayon pool was measured first (`benches/fft_compare.rs`, group
 //! `threads`: 7.6 µs per fork/join against 26.6 µs to spawn a scoped thread), but on this
