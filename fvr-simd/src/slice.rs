@@ -515,6 +515,10 @@ pub struct Setup {
     /// its mirrored window read from x = 1, each in [`x_window`]'s lanes (zero where the lane
     /// is not one of that window's taps). See [`Setup::fast_setup_mirrored`].
     mirror_coeffs: [[[f32x8; MAX_DEGREE + 1]; 2]; 8],
+    /// For a point whose x window passes the x Nyquist `Mx/2` by `e` taps (`0 < e < w`),
+    /// `[e][0]` the x coefficients of its direct window (taps up to `Mx/2`) and `[e][1]` those
+    /// of its wrapped window, read mirrored from `x = Mx/2 - e` (tap `w - 1 - pos`).
+    nyquist_coeffs: [[[f32x8; MAX_DEGREE + 1]; 2]; 8],
     /// All ones in the lanes of real taps (`t < width`).
     valid: i32x8,
     /// Every float offset into the spectrum fits an i32 (the fast path computes them so).
@@ -703,7 +707,13 @@ impl Setup {
         // Window position `pos` from x = 0 holds tap `pos + s`; from x = 1, the mirrored tap
         // `j = -(1 + pos)`, i.e. tap `s - 1 - pos`.
         let mut mirror_coeffs = [[[ZERO; MAX_DEGREE + 1]; 2]; 8];
-        for (sh, sets) in mirror_coeffs.iter_mut().enumerate().skip(1) {
+        let mut nyquist_coeffs = [[[ZERO; MAX_DEGREE + 1]; 2]; 8];
+        for (sh, (sets, nyq)) in mirror_coeffs
+            .iter_mut()
+            .zip(nyquist_coeffs.iter_mut())
+            .enumerate()
+            .skip(1)
+        {
             for (p, c) in coeffs[0].iter().enumerate() {
                 let taps = c[0].to_array();
                 let lanes = |tap_of: &dyn Fn(usize) -> Option<usize>| {
@@ -716,6 +726,9 @@ impl Setup {
                 };
                 sets[0][p] = lanes(&|pos| Some(pos + sh));
                 sets[1][p] = lanes(&|pos| (pos < sh).then(|| sh - 1 - pos));
+                let w = table.width();
+                nyq[0][p] = lanes(&|pos| (pos + sh < w).then_some(pos));
+                nyq[1][p] = lanes(&|pos| (pos < sh && sh < w).then(|| w - 1 - pos));
             }
         }
         let signs = spectrum.period_signs();
@@ -734,6 +747,7 @@ impl Setup {
             coeffs,
             fast_coeffs,
             mirror_coeffs,
+            nyquist_coeffs,
             valid: i32x8::new(
                 [0, 1, 2, 3, 4, 5, 6, 7].map(|t| if t < table.width() { -1 } else { 0 }),
             ),
@@ -915,8 +929,11 @@ impl Setup {
     /// a view along x), as two fast windows with real weights: the direct taps `j >= 0` read
     /// from x = 0, and the mirrored ones `j < 0` read at `-j` (x = 1.., rows `-jy`, `-jz`)
     /// with the window's sum conjugated (`Q = direct + conj(mirrored)`, `G(-j) = conj G(j)`),
-    /// which is the second entry's flip toggled. Returns the entries written to `out` (2), or
-    /// 0 when the point needs the general path. Same taps and weights as [`Setup::point`].
+    /// which is the second entry's flip toggled. A window past the x Nyquist (`start + N - 1 >
+    /// Mx/2`, points near the slice's kx = ±1/2 edge) is split the same way: taps up to
+    /// `Mx/2` direct, the rest one x period on (its sign) and mirrored at `x = Mx - j`.
+    /// Returns the entries written to `out` (2), or 0 when the point needs the general path.
+    /// Same taps and weights as [`Setup::point`].
     #[inline(always)]
     pub fn fast_setup_mirrored<V: Vector, const N: usize>(
         &self,
@@ -933,17 +950,32 @@ impl Setup {
         else {
             return 0;
         };
-        // Both windows inside the stored half: the direct taps end by Mx/2, and so do the
-        // mirrored ones (on grids of 4 or 8 x cells a window can wrap as well as mirror).
         let half_x = self.grid[0] / 2;
-        if start[0] >= 0
-            || start[0] <= -(N as i64)
-            || start[0] + N as i64 - 1 > half_x
-            || -start[0] > half_x
-        {
-            return 0;
-        }
-        let shift = (-start[0]) as usize;
+        let n = N as i64;
+        // The direct window's base, the wrapped window's base, their x coefficient sets and
+        // the wrapped window's sign. Both windows must lie inside the stored half (on grids
+        // of 4 or 8 x cells a window can cross kx = 0 and the Nyquist at once: refused).
+        let (base, mirror_base, sets, mirror_sign) = if start[0] < 0 {
+            if start[0] <= -n || start[0] + n - 1 > half_x || -start[0] > half_x {
+                return 0;
+            }
+            let s = (-start[0]) as usize;
+            (0, 2, &self.mirror_coeffs[s.min(7)], sign)
+        } else {
+            // Taps j > Mx/2 are j - Mx: one x period (sign) and mirrored at x = Mx - j.
+            let e = start[0] + n - 1 - half_x;
+            if e <= 0 || e >= n || half_x - e < 0 {
+                return 0;
+            }
+            let period = if self.negative[0] { -sign } else { sign };
+            let x0 = (half_x - e) as usize;
+            (
+                2 * start[0] as usize,
+                2 * x0,
+                &self.nyquist_coeffs[(e as usize).min(7)],
+                period,
+            )
+        };
         let horner = |c: &[f32x8; MAX_DEGREE + 1], v: f32x8| {
             let mut w = c[self.degree];
             for p in (0..self.degree).rev() {
@@ -955,17 +987,16 @@ impl Setup {
             core::array::from_fn(|p| self.fast_coeffs[d][p][0])
         };
         let (wy, wz) = (horner(&axis(1), v[1]), horner(&axis(2), v[2]));
-        let sets = &self.mirror_coeffs[shift.min(7)];
         let lanes = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
         let (yo, yw, ymax) = self.taps8(1, start[1], wy);
         let (zo, zw, zmax) = self.taps8(2, start[2], wz);
         let (myo, myw, mymax) = self.taps8_at(1, -(i32x8::splat(start[1] as i32) + lanes), wy);
         let (mzo, mzw, mzmax) = self.taps8_at(2, -(i32x8::splat(start[2] as i32) + lanes), wz);
-        if 2 + ymax.max(mymax) + zmax.max(mzmax) + V::FLOATS > data.len() {
+        if base.max(mirror_base) + ymax.max(mymax) + zmax.max(mzmax) + V::FLOATS > data.len() {
             return 0;
         }
         out[0] = FastTaps {
-            base: 0,
+            base,
             len: data.len(),
             yo,
             zo,
@@ -976,7 +1007,7 @@ impl Setup {
             sign,
         };
         out[1] = FastTaps {
-            base: 2,
+            base: mirror_base,
             len: data.len(),
             yo: myo,
             zo: mzo,
@@ -984,7 +1015,7 @@ impl Setup {
             zw: mzw,
             wx: horner(&sets[1], v[0]),
             flip: !flip,
-            sign,
+            sign: mirror_sign,
         };
         2
     }
@@ -1393,8 +1424,9 @@ mod tests {
             let mut hits = 0;
             for i in 0..400 {
                 let f = i as f64 * 0.618_034 % 1.0;
-                // kx within w/2 grid steps of 0, of either sign; ky, kz anywhere.
-                let kx = (f - 0.5) * N as f64 / mx;
+                // kx within w/2 grid steps of 0 or of the x Nyquist, of either sign; ky, kz
+                // anywhere.
+                let kx = (f - 0.5) * N as f64 / mx + if i % 2 == 1 { 0.5 } else { 0.0 };
                 let k = [
                     kx,
                     (i as f64 * 0.377) % 1.0 - 0.5,
