@@ -29,7 +29,7 @@ struct Prepared<S: Format> {
 }
 
 fn prepare<S: Format, V: Voxel>(plan: &Plan, volume: &[V], bg: Background) -> Prepared<S> {
-    let mut spec = vec![S::SPEC_ZERO; plan.spectrum_len()];
+    let mut spec = vec![S::SPEC_ZERO; plan.spectrum_len_as(S::PRECISION)];
     let mut scratch = vec![S::SPEC_ZERO; plan.prepare_scratch_len_as(S::PRECISION)];
     let s = prepare_as::<S, V>(plan, volume, bg, &mut spec, &mut scratch).unwrap();
     let (background, exponent) = (s.background(), s.exponent());
@@ -146,6 +146,7 @@ fn sweep(
     let dims = plan.dims();
     let trio = Trio::new(plan, volume, Background::Value(0.0));
     let mut worst = [0.0f64; 3];
+    let mut ratio = [0.0f64; 2];
     for (i, view) in views.iter().enumerate() {
         let size = size_for(i, view, dims);
         let cam = Camera::new(view, size, dims).unwrap();
@@ -157,6 +158,9 @@ fn sweep(
         let (e, est) = trio.errors_and_estimates(plan, &frame, &exact);
         for k in 0..3 {
             worst[k] = worst[k].max(e[k]);
+        }
+        for k in 0..2 {
+            ratio[k] = ratio[k].max(e[k + 1] / est[k + 1]);
         }
         // The renderer's estimates are honest: the plan's kernel part plus the a-posteriori
         // roundoff of the fixed formats.
@@ -178,12 +182,15 @@ fn sweep(
         );
     }
     eprintln!(
-        "table: {name} R.N={:.0}: worst over {} views: f32 {:.2e} q31 {:.2e} q15 {:.2e}",
+        "table: {name} R.N={:.0}: worst over {} views: f32 {:.2e} q31 {:.2e} q15 {:.2e} \
+         (worst error/estimate: q31 {:.2} q15 {:.2})",
         r * dims[0] as f64,
         views.len(),
         worst[0],
         worst[1],
-        worst[2]
+        worst[2],
+        ratio[0],
+        ratio[1]
     );
     worst
 }
@@ -240,17 +247,18 @@ fn plain_views_meet_the_bounds() {
     );
 }
 
-/// The exponential cue up to R N = 8. The bounds come from what the f32 path reaches (the
-/// plan's tolerance, 1e-5) and what the Q format allows: Q31 adds nothing measurable to f32
-/// (bound: the plan's tolerance); Q15's spectrum holds 16 bits relative to its largest
-/// element, and the cued weights cancel (the planner's amplification, about 6 at R N = 8
-/// along an axis), so its floor of ~7e-4 grows to a measured 4.2e-3 (sphere+slab along +z).
+/// The exponential cue up to R N = 8, every format to the issue's bounds: Q31 adds nothing
+/// measurable to f32 (bound: the plan's tolerance, 1e-5); Q15 3e-3. The cued weights cancel
+/// (the planner's amplification, about 6 at R N = 8 along an axis), so Q15's spectrum noise
+/// grows; with one exponent for the whole spectrum (16 bits relative to its largest element)
+/// the sphere and slab reached 3.6e-3 to 4.2e-3 here, with an exponent per line it stays below
+/// 2e-3.
 #[test]
 fn exponential_cue_up_to_rn_8() {
     let views = test_views(12, 29);
     let hard = sphere_and_slab(DIMS);
     let vols = [("blobs 32^3", blobs()), ("sphere+slab 32^3", hard)];
-    for (rn, q15_bound) in [(2.0, 3e-3), (8.0, 6e-3)] {
+    for rn in [2.0, 8.0] {
         let r = rn / 32.0;
         let plan = Plan::new(
             DIMS,
@@ -267,7 +275,7 @@ fn exponential_cue_up_to_rn_8() {
                 vol,
                 &views,
                 r,
-                [1e-5, q15_bound],
+                [1e-5, Q15_PLAIN],
             );
             assert!(
                 w[1] <= 1.5 * w[0] + 1e-6,
@@ -653,7 +661,15 @@ fn memory_is_exact_and_q15_halves_the_spectrum() {
     let q15 = plan.memory_as(size, Precision::Q15);
     assert_eq!(f, plan.memory(size));
     assert!(plan.estimate().total() <= 1e-3 && plan.estimate().roundoff == fvr_core::Q15_FLOOR);
-    assert_eq!(q15.spectrum_bytes() * 2, f.spectrum_bytes());
+    // Q15: half of f32's codes, plus a byte per (jy, jx) line for its exponent.
+    let grid = plan.grid();
+    let lines = (grid[0] / 2 + 1) * grid[1];
+    assert_eq!(q15.spectrum, plan.spectrum_len() + lines.div_ceil(4));
+    assert_eq!(
+        q15.spectrum_bytes(),
+        f.spectrum_bytes() / 2 + lines.div_ceil(4) * 4
+    );
+    assert!(q15.spectrum_bytes() as f64 <= 0.51 * f.spectrum_bytes() as f64);
     assert_eq!(q31.spectrum_bytes(), f.spectrum_bytes());
     assert_eq!(q15.image_bytes() * 2, f.image_bytes());
     assert_eq!(

@@ -729,7 +729,7 @@ fn soak_q15_core_is_deterministic() {
         ..PlanRequest::tolerance(EPS)
     };
     let plan = Plan::new(DIMS, &req).unwrap();
-    let mut spec = vec![CQ15_ZERO; plan.spectrum_len()];
+    let mut spec = vec![CQ15_ZERO; plan.spectrum_len_as(Precision::Q15)];
     let mut scratch = vec![CQ15_ZERO; plan.prepare_scratch_len_as(Precision::Q15)];
     let spectrum = fvr_core::prepare_as::<Q15, f32>(
         &plan,

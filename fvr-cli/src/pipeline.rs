@@ -542,7 +542,7 @@ pub fn prepare_core<S: Sample>(
     )?;
     let mut out = Vec::with_capacity(k);
     for (i, data) in volumes.into_iter().enumerate() {
-        let mut spectrum = buffer(plan.spectrum_len(), S::SPEC_ZERO, "spectrum")?;
+        let mut spectrum = buffer(plan.spectrum_len_as(S::PRECISION), S::SPEC_ZERO, "spectrum")?;
         let what = if k == 1 {
             format!("preparing the spectrum (3D FFT, {})", S::PRECISION)
         } else {

@@ -168,7 +168,7 @@ impl Memory {
     /// `precision`, in `const` context (what [`Plan::memory_as`] returns for that plan).
     pub const fn of(dims: [usize; 3], sigma: f64, size: ImageSize, precision: Precision) -> Memory {
         Memory {
-            spectrum: spectrum_len_for(dims, sigma),
+            spectrum: spectrum_len_in(dims, sigma, precision),
             prepare_scratch: prepare_scratch_len_in(dims, sigma, precision),
             workspace: workspace_len_in(dims, size, precision),
             image: size.width * size.height,
@@ -950,9 +950,16 @@ impl Plan {
         Ok(())
     }
 
-    /// Spectrum length in complex elements: the Hermitian half `(Mx/2+1) x My x Mz`.
+    /// Spectrum length in complex elements: the Hermitian half `(Mx/2+1) x My x Mz` (the f32
+    /// and Q31 spectra; see [`Plan::spectrum_len_as`]).
     pub fn spectrum_len(&self) -> usize {
         half_len(self.grid[0]) * self.grid[1] * self.grid[2]
+    }
+
+    /// Spectrum length in elements of `precision`: [`Plan::spectrum_len`], plus for Q15 its
+    /// line shifts (one byte per (jy, jx) line, see [`crate::spectrum`]).
+    pub fn spectrum_len_as(&self, precision: Precision) -> usize {
+        crate::spectrum::stored_len(self.grid, precision)
     }
 
     /// Scratch length for `prepare`, in complex elements.
@@ -995,7 +1002,7 @@ impl Plan {
 
     fn memory_with(&self, size: ImageSize, lu: usize, lv: usize, precision: Precision) -> Memory {
         Memory {
-            spectrum: self.spectrum_len(),
+            spectrum: self.spectrum_len_as(precision),
             prepare_scratch: self.prepare_scratch_len_as(precision),
             workspace: crate::image::workspace_len_as(lu, lv, precision),
             image: size.width * size.height,
@@ -1026,6 +1033,16 @@ pub const fn spectrum_len_for(dims: [usize; 3], sigma: f64) -> usize {
         grid_len_for(dims[2], sigma),
     ];
     (g[0] / 2 + 1) * g[1] * g[2]
+}
+
+/// [`spectrum_len_for`] in `precision` ([`Plan::spectrum_len_as`]), in `const` context.
+pub const fn spectrum_len_in(dims: [usize; 3], sigma: f64, precision: Precision) -> usize {
+    let g = [
+        grid_len_for(dims[0], sigma),
+        grid_len_for(dims[1], sigma),
+        grid_len_for(dims[2], sigma),
+    ];
+    crate::spectrum::stored_len(g, precision)
 }
 
 /// [`Plan::prepare_scratch_len`] for `dims` at `sigma`, in `const` context.
@@ -1417,6 +1434,9 @@ mod tests {
                 };
                 let plan = Plan::new(dims, &req).unwrap();
                 assert_eq!(spectrum_len_for(dims, sigma), plan.spectrum_len());
+                for p in Precision::ALL {
+                    assert_eq!(spectrum_len_in(dims, sigma, p), plan.spectrum_len_as(p));
+                }
                 assert_eq!(
                     prepare_scratch_len_for(dims, sigma),
                     plan.prepare_scratch_len()

@@ -20,9 +20,11 @@
 //! [`prepare_as`] any format and any [`Voxel`] type. In the fixed-point formats every line
 //! carries its own block exponent: the x rows are normalised to full scale one by one, a line
 //! of the next axis is gathered by aligning its elements to their largest exponent (rounding
-//! right shifts), and the spectrum is aligned to one exponent at the end. So a faint region
-//! keeps its precision until it meets a stronger one, and nothing is divided by N on the way
-//! (the FFTs' block exponents carry the growth). See [`crate::sample`] for the Q formats.
+//! right shifts), and at the end Q31 aligns the spectrum to one exponent while Q15 keeps the z
+//! lines' own exponents as shifts below the largest (see [`crate::spectrum`]). So a faint
+//! region keeps its precision until it meets a stronger one, and nothing is divided by N on
+//! the way (the FFTs' block exponents carry the growth). See [`crate::sample`] for the Q
+//! formats.
 
 use crate::error::{Buffer, Error};
 use crate::fft::{self, UnsupportedLength};
@@ -130,7 +132,7 @@ pub fn prepare<'a>(
 /// [`crate::fixed::Q15`]) from samples of any [`Voxel`] type (`f32`, `u8`, `i8`, `u16`, `i16`,
 /// `i32`).
 ///
-/// `spectrum` needs [`Plan::spectrum_len`] elements and `scratch`
+/// `spectrum` needs [`Plan::spectrum_len_as`] elements and `scratch`
 /// [`Plan::prepare_scratch_len_as`] (both of `S::Spec`). For the fixed-point formats the result
 /// carries its block exponent ([`Spectrum::exponent`]); integer volumes are centred and
 /// normalised without floating point, f32 volumes are converted once at the boundary (after
@@ -153,14 +155,15 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
             got: volume.len(),
         });
     }
-    let slen = plan.spectrum_len();
-    if spectrum.len() < slen {
+    let stored = plan.spectrum_len_as(S::PRECISION);
+    if spectrum.len() < stored {
         return Err(Error::BufferSize {
             buffer: Buffer::Spectrum,
-            needed: slen,
+            needed: stored,
             got: spectrum.len(),
         });
     }
+    let slen = plan.spectrum_len();
     let lay = layout(dims, grid, S::PRECISION);
     if scratch.len() < lay.total {
         return Err(Error::BufferSize {
@@ -172,7 +175,7 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
     if let Some(index) = volume.iter().position(|v| !v.is_finite()) {
         return Err(Error::NonFiniteSample { index });
     }
-    let spectrum = &mut spectrum[..slen];
+    let (spectrum, shifts) = spectrum[..stored].split_at_mut(slen);
     let centre = match background {
         Background::Value(c) if !c.is_finite() => return Err(Error::InvalidBackground),
         Background::Value(c) if V::INTEGER && S::BLOCK_FLOAT => {
@@ -286,7 +289,8 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
         .map_err(fft_err)?;
     }
 
-    // One block exponent: align every (jy, jx) line to the largest.
+    // The block exponent is the largest line's. Q15 records every (jy, jx) line's distance
+    // below it (its codes stay at the line's own full scale); Q31 aligns the lines to it.
     let mut exponent = 0;
     if S::BLOCK_FLOAT {
         let lines = my * row;
@@ -296,10 +300,17 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
             .unwrap_or(ZERO_EXP);
         if top != ZERO_EXP {
             exponent = top;
+        }
+        let below = |i: usize| (exponent - S::get_exp(exps_a, i)).clamp(0, u8::MAX as i32);
+        if S::LINE_SHIFTS {
+            for i in 0..lines {
+                S::put_shift(shifts, i, below(i) as u8);
+            }
+        } else if top != ZERO_EXP {
             for (i, v) in spectrum.iter_mut().enumerate() {
-                let e = S::get_exp(exps_a, i % lines);
-                if e < top {
-                    *v = S::shr(*v, (top - e) as u32);
+                let s = below(i % lines);
+                if s > 0 {
+                    *v = S::shr(*v, s as u32);
                 }
             }
         }
@@ -309,7 +320,7 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
     if !S::finite(spectrum) {
         return Err(Error::SpectrumOverflow);
     }
-    let spectrum = Spectrum::assemble(plan, &*spectrum, centre, exponent)?;
+    let spectrum = Spectrum::assemble(plan, &*spectrum, &*shifts, centre, exponent)?;
     Ok(match profile_of(&energy, dims) {
         Some(p) if !S::BLOCK_FLOAT => spectrum.with_profile(p),
         _ => spectrum,

@@ -785,7 +785,8 @@ impl<S: PixelOps<Work = CQ31>> FixedJob<'_, '_, '_, S> {
         <W as Weight<S::Spec>>::Acc: WideAcc,
     {
         for (i, (spectrum, image)) in self.spectra.iter().zip(self.images.iter_mut()).enumerate() {
-            let slice_exp = extract_fixed(spectrum, self.camera, axes, self.workspace)?;
+            let sliced = extract_fixed(spectrum, self.camera, axes, self.workspace)?;
+            let slice_exp = sliced.exponent;
             // The a-posteriori roundoff estimate: white noise of one spectrum LSB per element
             // through the weights (their L2 gain), against the slice's rms (the energy is
             // summed in integers).
@@ -798,7 +799,7 @@ impl<S: PixelOps<Work = CQ31>> FixedJob<'_, '_, '_, S> {
                 })
                 .sum();
             let rms = libm::ldexp(libm::sqrt(energy as f64 / slice.len() as f64), slice_exp);
-            let noise = libm::ldexp(1.0, spectrum.exponent())
+            let noise = libm::ldexp(sliced.line_lsb, spectrum.exponent())
                 * axes.iter().map(|a| a.l2()).product::<f64>();
             let roundoff = if rms > 0.0 { noise / rms } else { 0.0 };
             self.roundoff = self.roundoff.max(roundoff);

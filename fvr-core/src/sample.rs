@@ -488,6 +488,9 @@ pub trait Sample: sealed::Sealed + Copy + Default + core::fmt::Debug + PartialEq
     const BLOCK_FLOAT: bool;
     /// Bits a pixel code drops relative to the Q31 work codes (16 for Q15).
     const PIXEL_SHIFT: i32;
+    /// The stored spectrum keeps an exponent per (jy, jx) line (Q15; see
+    /// [`crate::spectrum`]): a table of line shifts follows the codes.
+    const LINE_SHIFTS: bool;
 
     /// Deapodization factor as stored in the prepare scratch.
     fn deapod_entry(factor: f64) -> Self::Spec;
@@ -530,6 +533,11 @@ pub trait Sample: sealed::Sealed + Copy + Default + core::fmt::Debug + PartialEq
     fn put_exp(table: &mut [Self::Spec], i: usize, e: i32);
     /// See [`Sample::put_exp`].
     fn get_exp(table: &[Self::Spec], i: usize) -> i32;
+    /// Stores shift `i` of a table of line shifts packed in spectrum elements (one byte each:
+    /// four per `CQ15`, eight per `CQ31`; unused in f32).
+    fn put_shift(table: &mut [Self::Spec], i: usize, s: u8);
+    /// See [`Sample::put_shift`].
+    fn get_shift(table: &[Self::Spec], i: usize) -> u32;
     /// The largest component code (0 in f32).
     fn peak(data: &[Self::Spec]) -> u64;
     /// Whether every element is finite (fixed-point codes always are).
@@ -556,6 +564,7 @@ impl Sample for f32 {
     const PIXEL_ZERO: f32 = 0.0;
     const BLOCK_FLOAT: bool = false;
     const PIXEL_SHIFT: i32 = 0;
+    const LINE_SHIFTS: bool = false;
     const TWIDDLES: bool = true;
 
     fn deapod_entry(factor: f64) -> Complex32 {
@@ -628,6 +637,10 @@ impl Sample for f32 {
     fn get_exp(_: &[Complex32], _: usize) -> i32 {
         0
     }
+    fn put_shift(_: &mut [Complex32], _: usize, _: u8) {}
+    fn get_shift(_: &[Complex32], _: usize) -> u32 {
+        0
+    }
     fn finite(data: &[Complex32]) -> bool {
         data.iter().all(|z| z.re.is_finite() && z.im.is_finite())
     }
@@ -649,7 +662,7 @@ impl Sample for f32 {
 }
 
 macro_rules! fixed_sample {
-    ($t:ty, $spec:ty, $pixel:expr, $prec:expr, $pshift:expr) => {
+    ($t:ty, $spec:ty, $pixel:expr, $prec:expr, $pshift:expr, $lines:expr) => {
         impl Sample for $t {
             type Spec = $spec;
             type Work = CQ31;
@@ -660,6 +673,7 @@ macro_rules! fixed_sample {
             const PIXEL_ZERO: $t = $pixel;
             const BLOCK_FLOAT: bool = true;
             const PIXEL_SHIFT: i32 = $pshift;
+            const LINE_SHIFTS: bool = $lines;
             const TWIDDLES: bool = false;
 
             fn deapod_entry(factor: f64) -> $spec {
@@ -718,6 +732,13 @@ macro_rules! fixed_sample {
             fn get_exp(table: &[$spec], i: usize) -> i32 {
                 fx_get_exp(table, i)
             }
+            fn put_shift(table: &mut [$spec], i: usize, s: u8) {
+                fx_put_shift(table, i, s)
+            }
+            #[inline(always)]
+            fn get_shift(table: &[$spec], i: usize) -> u32 {
+                fx_get_shift(table, i)
+            }
             fn finite(_: &[$spec]) -> bool {
                 true
             }
@@ -738,8 +759,11 @@ macro_rules! fixed_sample {
     };
 }
 
-fixed_sample!(Q31, CQ31, Q31(0), Precision::Q31, 0);
-fixed_sample!(Q15, CQ15, Q15(0), Precision::Q15, 16);
+// Q31's 32 bits relative to the largest element lose nothing measurable when the spectrum is
+// aligned to one exponent; Q15's 16 bits do (the cued views of hard volumes, see
+// `crate::spectrum`), so Q15 keeps an exponent per line.
+fixed_sample!(Q31, CQ31, Q31(0), Precision::Q31, 0, false);
+fixed_sample!(Q15, CQ15, Q15(0), Precision::Q15, 16, true);
 
 /// A deapodization factor as (mantissa in `[2^(B-1), 2^B)`, exponent): `f = m 2^e`.
 fn fx_deapod_entry<F: Fx>(factor: f64) -> F {
@@ -844,6 +868,35 @@ fn fx_get_exp<F: Fx>(table: &[F], i: usize) -> i32 {
         let v = table[i / 2];
         (if i.is_multiple_of(2) { v.re() } else { v.im() }) as i32
     }
+}
+
+/// Bytes of a fixed-point element (`CQ15`: 4, `CQ31`: 8): the line shifts packed per element.
+const fn bytes_per_element<F: Fx>() -> usize {
+    (F::BITS as usize + 1) / 4
+}
+
+/// The element's two codes as one bit pattern (the real part in the low half).
+#[inline(always)]
+fn fx_bits<F: Fx>(v: F) -> u64 {
+    let half = F::BITS + 1;
+    let mask = u64::MAX >> (64 - half);
+    (v.re() as u64 & mask) | ((v.im() as u64 & mask) << half)
+}
+
+fn fx_put_shift<F: Fx>(table: &mut [F], i: usize, s: u8) {
+    let per = bytes_per_element::<F>();
+    let half = F::BITS + 1;
+    let at = 8 * (i % per) as u32;
+    let bits = (fx_bits(table[i / per]) & !(0xFF << at)) | ((s as u64) << at);
+    // Sign-extend each half back to its code.
+    let part = |b: u64| ((b << (64 - half)) as i64) >> (64 - half);
+    table[i / per] = F::make(part(bits), part(bits >> half));
+}
+
+#[inline(always)]
+fn fx_get_shift<F: Fx>(table: &[F], i: usize) -> u32 {
+    let per = bytes_per_element::<F>();
+    ((fx_bits(table[i / per]) >> (8 * (i % per))) & 0xFF) as u32
 }
 
 /// Shifts `buf` left until its largest component is in `[2^(B-1), 2^B)`; returns the shift.
@@ -1138,6 +1191,16 @@ mod tests {
         for (i, &e) in vals.iter().enumerate() {
             assert_eq!(fx_get_exp(&a, i), e);
             assert_eq!(fx_get_exp(&b, i), e);
+        }
+        let shifts = [0u8, 255, 1, 128, 7, 0, 200, 99, 3, 4, 5, 6];
+        let (mut a, mut b) = (std::vec![CQ31::ZERO; 2], std::vec![CQ15::ZERO; 3]);
+        for (i, &s) in shifts.iter().enumerate() {
+            fx_put_shift(&mut a, i, s);
+            fx_put_shift(&mut b, i, s);
+        }
+        for (i, &s) in shifts.iter().enumerate() {
+            assert_eq!(fx_get_shift(&a, i), s as u32);
+            assert_eq!(fx_get_shift(&b, i), s as u32);
         }
     }
 

@@ -68,6 +68,14 @@ pub trait Weight<G = Complex32>: Copy {
     fn zero() -> Self::Acc;
     /// `line += w g` for a spectrum sample g.
     fn mac_sample(line: &mut Self::Line, w: Self, g: G);
+    /// `line += w g 2^-shift` (rounded), for a sample g of a line stored `shift` bits below
+    /// the spectrum's exponent ([`Spectrum::line_shift`]). Only formats with line shifts
+    /// (Q15) pass a non-zero shift; the others' weights need not implement it.
+    #[inline(always)]
+    fn mac_shifted(line: &mut Self::Line, w: Self, g: G, shift: u32) {
+        debug_assert_eq!(shift, 0, "a line shift for a format without line shifts");
+        Self::mac_sample(line, w, g)
+    }
     /// `acc += w line`.
     fn mac_line(acc: &mut Self::Acc, w: Self, line: &Self::Line);
     /// `acc += w a` for an inner sum a.
@@ -483,13 +491,14 @@ impl GridSteps {
 
 /// [`extract`] for the fixed-point formats: every point's position on the padded grid comes
 /// from [`GridSteps`] in integers and [`Interpolator::at_grid`] evaluates it; `point(ib, a,
-/// acc)` receives the points row by row (`ib` as in [`row_frequency`], `a` in `0..=Lu/2`), so
-/// the caller can scale each row to its own exponent before storing it.
+/// acc, shift)` receives the points row by row (`ib` as in [`row_frequency`], `a` in
+/// `0..=Lu/2`; `shift` the smallest line shift among the point's taps), so the caller can scale
+/// each row to its own exponent before storing it.
 pub fn extract_grid<S, A>(
     spectrum: &Spectrum<S>,
     camera: &Camera,
     axes: [&A; 3],
-    mut point: impl FnMut(usize, usize, &<A::W as Weight<S::Spec>>::Acc),
+    mut point: impl FnMut(usize, usize, &<A::W as Weight<S::Spec>>::Acc, u32),
 ) where
     S: Sample,
     A: AxisKernel<Offset = u32>,
@@ -503,7 +512,8 @@ pub fn extract_grid<S, A>(
         let fb = row_frequency(ib, lv);
         let mut p = steps.at(0, fb);
         for a in 0..cols {
-            point(ib, a, &interp.at_grid(p));
+            let (acc, shift) = interp.at_grid(p);
+            point(ib, a, &acc, shift);
             for d in 0..3 {
                 p[d] += steps.step_a[d];
             }
@@ -511,10 +521,32 @@ pub fn extract_grid<S, A>(
     }
 }
 
+/// The most bits below the spectrum's LSB that the a-posteriori noise estimate credits a point
+/// whose taps all lie on weak Q15 lines ([`FixedSlice::line_lsb`]). A weak line's own codes
+/// are finer, but the noise the prepare FFTs left in it comes mostly from their x and y
+/// stages, whose scales are those of the rows and columns the line was transformed with, not
+/// its own: measured on the 32^3 tests (blobs, sphere and slab, plain and cued to `R N = 8`),
+/// one bit keeps every error below 0.83 of its estimate, two bits let two sweeps exceed it
+/// (1.02).
+pub const LINE_NOISE_SHIFT: u32 = 1;
+
+/// What the fixed-point slice stage reports besides the slice codes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FixedSlice {
+    /// The slice's block exponent: element codes stand for `code * 2^exponent`.
+    pub exponent: i32,
+    /// The scale of the spectrum's rounding noise where the slice read it, in LSBs of the
+    /// spectrum's exponent: the rms over the points of `2^-s`, s the smallest line shift among
+    /// a point's taps, capped at [`LINE_NOISE_SHIFT`] (1 without line shifts; between 1/2 and 1
+    /// for Q15).
+    pub line_lsb: f64,
+}
+
 /// The fixed-point slice stage: fills the slice at the front of `workspace` (at least
 /// [`crate::image::workspace_len_as`] elements for the camera) with Q interpolated by the Q
 /// tables `axes`, and returns the slice's block exponent (element codes stand for
-/// `code * 2^exponent`), ready for [`crate::image::synthesize_as`].
+/// `code * 2^exponent`), ready for [`crate::image::synthesize_as`], with the scale of the
+/// spectrum noise it read.
 ///
 /// Each row's accumulators wait in the workspace past the slice (an `i64` pair per point, two
 /// elements each, bit for bit) until the row's largest is known; the row is stored at its own
@@ -525,7 +557,7 @@ pub fn extract_fixed<S, W>(
     camera: &Camera,
     axes: [&FixedAxis<W>; 3],
     workspace: &mut [CQ31],
-) -> Result<i32, Error>
+) -> Result<FixedSlice, Error>
 where
     S: Sample,
     W: FixedWeight + Weight<S::Spec>,
@@ -551,7 +583,10 @@ where
     let split = |v: i64| CQ31::new((v >> 32) as i32, v as u32 as i32);
     let join = |c: CQ31| ((c.re as i64) << 32) | (c.im as u32 as i64);
     let mut max = 0u64;
-    extract_grid::<S, FixedAxis<W>>(spectrum, camera, axes, |ib, a, acc| {
+    // The sum over the points of 4^-shift, in units of 4^-LINE_NOISE_SHIFT (integers).
+    let mut lsb_energy = 0u64;
+    extract_grid::<S, FixedAxis<W>>(spectrum, camera, axes, |ib, a, acc, shift| {
+        lsb_energy += 1 << (2 * (LINE_NOISE_SHIFT - shift.min(LINE_NOISE_SHIFT)));
         let (re, im) = acc.stash();
         stash[2 * a] = split(re);
         stash[2 * a + 1] = split(im);
@@ -576,7 +611,11 @@ where
             }
         }
     }
-    Ok(slice_exp)
+    let mean = lsb_energy as f64 / n as f64;
+    Ok(FixedSlice {
+        exponent: slice_exp,
+        line_lsb: libm::ldexp(libm::sqrt(mean), -(LINE_NOISE_SHIFT as i32)),
+    })
 }
 
 /// Where a point's taps start on each axis, its fractional offsets, and the symmetries used to
@@ -656,6 +695,7 @@ where
             flip,
             negate,
         })
+        .0
     }
 }
 
@@ -666,7 +706,8 @@ where
     /// Q at the grid position `p_d = M_d k_d` given in Q32.32 grid cells (see [`GridSteps`]):
     /// [`Interpolator::at`] in integer arithmetic. The period shift is `round(p_x / M_x)`, the
     /// first tap `ceil(p_d - w_d/2)` and the offset its distance to `p_d - w_d/2` in Q0.32.
-    pub fn at_grid(&self, p: [i64; 3]) -> <A::W as Weight<S::Spec>>::Acc {
+    /// Also returns the smallest line shift among the taps (see [`Interpolator::evaluate`]).
+    pub fn at_grid(&self, p: [i64; 3]) -> (<A::W as Weight<S::Spec>>::Acc, u32) {
         let widths = self.widths();
         let log_mx = self.grid[0].trailing_zeros();
         // floor(p_x / (M_x 2^32) + 1/2)
@@ -720,8 +761,10 @@ where
     }
 
     /// Q at a located point: weights from the offsets, x taps inside the stored half (direct)
-    /// or mirrored through the origin, the separable sum, then the point's symmetries.
-    pub fn evaluate(&self, loc: &Located<A::Offset>) -> <A::W as Weight<S::Spec>>::Acc {
+    /// or mirrored through the origin, the separable sum, then the point's symmetries. Also
+    /// returns the smallest [`Spectrum::line_shift`] among the taps (0 without line shifts):
+    /// the point's largest line, whose LSB bounds the rounding noise of every tap.
+    pub fn evaluate(&self, loc: &Located<A::Offset>) -> (<A::W as Weight<S::Spec>>::Acc, u32) {
         let widths = self.widths();
         let start = loc.start;
         let nothing = <A::W as Weight<S::Spec>>::nothing();
@@ -743,23 +786,24 @@ where
             }
         }
         let mut acc = <A::W as Weight<S::Spec>>::zero();
+        let mut nearest = if S::LINE_SHIFTS { u32::MAX } else { 0 };
         if xd.len > 0 {
-            acc = A::W::add(&acc, &self.sum(&xd, &weights, start, 1, widths));
+            let (direct, shift) = self.sum(&xd, &weights, start, 1, widths);
+            acc = A::W::add(&acc, &direct);
+            nearest = nearest.min(shift);
         }
         if xm.len > 0 {
             // sum w conj(G(-j)) = conj(sum conj(w) G(-j)).
             for t in 0..xm.len {
                 xm.weight[t] = xm.weight[t].conj();
             }
-            let inner = self.sum(&xm, &weights, start, -1, widths);
+            let (inner, shift) = self.sum(&xm, &weights, start, -1, widths);
             acc = A::W::add(&acc, &A::W::conj_acc(&inner));
+            nearest = nearest.min(shift);
         }
         let v = if loc.flip { A::W::conj_acc(&acc) } else { acc };
-        if loc.negate {
-            A::W::neg_acc(&v)
-        } else {
-            v
-        }
+        let v = if loc.negate { A::W::neg_acc(&v) } else { v };
+        (v, nearest)
     }
 
     /// The weight with the period sign of shift `q` along `axis`.
@@ -800,7 +844,8 @@ where
         taps
     }
 
-    /// `sum_z sum_y sum_x w G` over x taps `xs`, with y and z taps mirrored when `mirror < 0`.
+    /// `sum_z sum_y sum_x w G` over x taps `xs`, with y and z taps mirrored when `mirror < 0`,
+    /// and the smallest line shift among the taps.
     fn sum(
         &self,
         xs: &Taps<A::W>,
@@ -808,10 +853,26 @@ where
         start: [i64; 3],
         mirror: i64,
         widths: [usize; 3],
-    ) -> <A::W as Weight<S::Spec>>::Acc {
+    ) -> (<A::W as Weight<S::Spec>>::Acc, u32) {
         let ys = self.axis_taps(1, start[1], &weights[1], mirror, widths[1]);
         let zs = self.axis_taps(2, start[2], &weights[2], mirror, widths[2]);
         let data = self.spectrum.data();
+        // Q15: the (jy, jx) lines have their own exponents. Each product is brought to the
+        // spectrum's exponent as it is added (a rounding right shift; the weights' fraction
+        // bits keep it ~15 bits below the line's own LSB), so the sums and their bounds are
+        // those of one exponent. A line's shift is the same for every z tap: looked up once.
+        let mut shifts = [[0u8; MAX_WIDTH]; MAX_WIDTH];
+        let mut nearest = 0;
+        if S::LINE_SHIFTS {
+            nearest = u32::MAX;
+            for iy in 0..ys.len {
+                for ix in 0..xs.len {
+                    let s = self.spectrum.line_shift(ys.index[iy] + xs.index[ix]);
+                    shifts[iy][ix] = s as u8;
+                    nearest = nearest.min(s);
+                }
+            }
+        }
         let mut acc = <A::W as Weight<S::Spec>>::zero();
         for iz in 0..zs.len {
             let mut plane = <A::W as Weight<S::Spec>>::zero();
@@ -819,12 +880,17 @@ where
                 let base = zs.index[iz] + ys.index[iy];
                 let mut line = <A::W as Weight<S::Spec>>::line_zero();
                 for ix in 0..xs.len {
-                    A::W::mac_sample(&mut line, xs.weight[ix], data[base + xs.index[ix]]);
+                    let (w, g) = (xs.weight[ix], data[base + xs.index[ix]]);
+                    if S::LINE_SHIFTS {
+                        A::W::mac_shifted(&mut line, w, g, shifts[iy][ix] as u32);
+                    } else {
+                        A::W::mac_sample(&mut line, w, g);
+                    }
                 }
                 A::W::mac_line(&mut plane, ys.weight[iy], &line);
             }
             A::W::mac_inner(&mut acc, zs.weight[iz], &plane);
         }
-        acc
+        (acc, nearest)
     }
 }

@@ -16,11 +16,32 @@
 //! default), [`crate::fixed::CQ31`] or [`crate::fixed::CQ15`] for the fixed-point formats, whose
 //! codes stand for `G = code * 2^exponent` in the volume's units with one block
 //! [`Spectrum::exponent`].
+//!
+//! Q15 keeps an exponent per (jy, jx) line (the z lines prepare transforms last): element
+//! `(jz, jy, jx)` stands for `code * 2^(exponent - shift(jy, jx))`, each line at its own full
+//! scale. One exponent for the whole spectrum would keep 16 bits relative to its largest
+//! element only, and a weak line (high frequencies, most of the spectrum) would lose the bits
+//! that its share of a strongly cued image needs: on the 32^3 sphere and slab at `R N = 8`,
+//! quantising the exact spectrum to 16 bits with one exponent gives 3.3e-3, with one per line
+//! 3.9e-4. The shifts are bytes, `My (Mx/2 + 1)` of them packed four per `CQ15` after the
+//! codes ([`stored_len`]); shifts past 255 are stored as 255 (such a line is below every
+//! product the slice keeps).
 
 use crate::error::Error;
 use crate::plan::{half_len, Plan};
-use crate::sample::{Centre, Sample};
+use crate::sample::{Centre, Precision, Sample};
 use num_complex::Complex32;
+
+/// Elements a spectrum of `precision` takes on a padded `grid`: the Hermitian half, then for Q15
+/// the line shifts (one byte per (jy, jx) line).
+pub const fn stored_len(grid: [usize; 3], precision: Precision) -> usize {
+    let lines = half_len(grid[0]) * grid[1];
+    let shifts = match precision {
+        Precision::Q15 => lines.div_ceil(4),
+        _ => 0,
+    };
+    lines * grid[2] + shifts
+}
 
 /// Bins of the energy profile along each axis.
 pub const PROFILE_BINS: usize = 16;
@@ -73,6 +94,8 @@ pub struct SpectrumMeta {
 pub struct Spectrum<'a, S: Sample = f32> {
     plan: &'a Plan,
     data: &'a [S::Spec],
+    /// Q15: the line shifts (see the module docs); empty otherwise.
+    shifts: &'a [S::Spec],
     centre: Centre,
     exponent: i32,
     peak: u64,
@@ -92,37 +115,44 @@ impl<'a> Spectrum<'a, f32> {
 }
 
 impl<'a, S: Sample> Spectrum<'a, S> {
-    /// Wraps spectrum data of any format prepared earlier for `plan`: the codes, the
-    /// background that was split off and the block exponent ([`Spectrum::exponent`], 0 for
-    /// f32) that [`crate::prepare_as`] reported.
+    /// Wraps spectrum data of any format prepared earlier for `plan`: the codes (Q15: and the
+    /// line shifts after them, [`Plan::spectrum_len_as`] elements in all), the background that
+    /// was split off and the block exponent ([`Spectrum::exponent`], 0 for f32) that
+    /// [`crate::prepare_as`] reported.
     pub fn from_raw(
         plan: &'a Plan,
         data: &'a [S::Spec],
         background: f32,
         exponent: i32,
     ) -> Result<Spectrum<'a, S>, Error> {
-        if data.len() < plan.spectrum_len() {
+        if data.len() < plan.spectrum_len_as(S::PRECISION) {
             return Err(Error::SpectrumMismatch);
         }
         if !background.is_finite() {
             return Err(Error::InvalidBackground);
         }
-        Spectrum::assemble(plan, data, Centre::of_f32(background), exponent)
+        let (data, shifts) = data.split_at(plan.spectrum_len());
+        Spectrum::assemble(plan, data, shifts, Centre::of_f32(background), exponent)
     }
 
+    /// The spectrum of the codes `data` and (Q15) the line shifts `shifts`.
     pub(crate) fn assemble(
         plan: &'a Plan,
         data: &'a [S::Spec],
+        shifts: &'a [S::Spec],
         centre: Centre,
         exponent: i32,
     ) -> Result<Spectrum<'a, S>, Error> {
-        if data.len() < plan.spectrum_len() {
+        let n = plan.spectrum_len();
+        let t = plan.spectrum_len_as(S::PRECISION) - n;
+        if data.len() < n || shifts.len() < t {
             return Err(Error::SpectrumMismatch);
         }
-        let data = &data[..plan.spectrum_len()];
+        let (data, shifts) = (&data[..n], &shifts[..t]);
         Ok(Spectrum {
             plan,
             data,
+            shifts,
             centre,
             exponent,
             peak: S::peak(data),
@@ -170,9 +200,20 @@ impl<'a, S: Sample> Spectrum<'a, S> {
         self.plan
     }
 
-    /// The stored half spectrum.
+    /// The stored half spectrum (the codes; without Q15's line shifts).
     pub fn data(&self) -> &'a [S::Spec] {
         self.data
+    }
+
+    /// Bits the codes of line `line = jy (Mx/2 + 1) + jx` sit below [`Spectrum::exponent`]
+    /// (Q15; 0 in the other formats, whose lines share the exponent).
+    #[inline(always)]
+    pub fn line_shift(&self, line: usize) -> u32 {
+        if S::LINE_SHIFTS {
+            S::get_shift(self.shifts, line)
+        } else {
+            0
+        }
     }
 
     /// The constant background c split off before the transform (its box term is added to
@@ -192,7 +233,8 @@ impl<'a, S: Sample> Spectrum<'a, S> {
     }
 
     /// The block exponent: an element with codes `(re, im)` stands for `(re + i im) *
-    /// 2^exponent` in the volume's units (0 for f32, whose elements are values).
+    /// 2^exponent` in the volume's units (0 for f32, whose elements are values; Q15 lines
+    /// `2^-`[`Spectrum::line_shift`] times that).
     pub fn exponent(&self) -> i32 {
         self.exponent
     }

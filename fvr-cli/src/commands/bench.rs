@@ -420,7 +420,8 @@ fn prepare_core_timed<S: Sample>(
     reps: usize,
     ms: &mut Vec<f64>,
 ) -> Result<pipeline::Owned<S>, Failure> {
-    let mut spec = crate::failure::buffer(plan.spectrum_len(), S::SPEC_ZERO, "spectrum")?;
+    let mut spec =
+        crate::failure::buffer(plan.spectrum_len_as(S::PRECISION), S::SPEC_ZERO, "spectrum")?;
     let mut scratch = crate::failure::buffer(
         plan.prepare_scratch_len_as(S::PRECISION),
         S::SPEC_ZERO,
@@ -667,7 +668,7 @@ where
         DepthCue::Exponential { extinction } => extinction,
         _ => return Ok(None),
     };
-    let exponent = if r == 0.0 {
+    let sliced = if r == 0.0 {
         let t = plan.axis_tables();
         let axes = [
             FixedAxis::<WR>::real(t[0]).map_err(fail)?,
@@ -690,7 +691,7 @@ where
         fvr_core::slice::extract_fixed(spectrum, &camera, [&axes[0], &axes[1], &axes[2]], &mut ws)
             .map_err(fail)?
     };
-    let scale = 2f64.powi(exponent);
+    let scale = 2f64.powi(sliced.exponent);
     let cols = camera.lu / 2 + 1;
     Ok(Some(
         reference
