@@ -68,16 +68,17 @@ pub trait Weight<G = Complex32>: Copy {
     fn zero() -> Self::Acc;
     /// `line += w g` for a spectrum sample g.
     fn mac_sample(line: &mut Self::Line, w: Self, g: G);
-    /// `line += w g 2^-shift` (rounded), for a sample g of a line stored `shift` bits below
-    /// the spectrum's exponent ([`Spectrum::line_shift`]). Only formats with line shifts
-    /// (Q15) pass a non-zero shift; the others' weights need not implement it.
-    #[inline(always)]
-    fn mac_shifted(line: &mut Self::Line, w: Self, g: G, shift: u32) {
-        debug_assert_eq!(shift, 0, "a line shift for a format without line shifts");
-        Self::mac_sample(line, w, g)
-    }
     /// `acc += w line`.
     fn mac_line(acc: &mut Self::Acc, w: Self, line: &Self::Line);
+    /// `acc += w line 2^-shift` (the line rounded), for a line summed from one spectrum line
+    /// stored `shift` bits below the spectrum's exponent ([`Spectrum::line_shift`]). Only
+    /// formats with line shifts (Q15) pass a non-zero shift; the others' weights need not
+    /// implement it.
+    #[inline(always)]
+    fn mac_line_shifted(acc: &mut Self::Acc, w: Self, line: &Self::Line, shift: u32) {
+        debug_assert_eq!(shift, 0, "a line shift for a format without line shifts");
+        Self::mac_line(acc, w, line)
+    }
     /// `acc += w a` for an inner sum a.
     fn mac_inner(acc: &mut Self::Acc, w: Self, a: &Self::Acc);
     /// `a + b`.
@@ -857,39 +858,42 @@ where
         let ys = self.axis_taps(1, start[1], &weights[1], mirror, widths[1]);
         let zs = self.axis_taps(2, start[2], &weights[2], mirror, widths[2]);
         let data = self.spectrum.data();
-        // Q15: the (jy, jx) lines have their own exponents. Each product is brought to the
-        // spectrum's exponent as it is added (a rounding right shift; the weights' fraction
-        // bits keep it ~15 bits below the line's own LSB), so the sums and their bounds are
-        // those of one exponent. A line's shift is the same for every z tap: looked up once.
-        let mut shifts = [[0u8; MAX_WIDTH]; MAX_WIDTH];
-        let mut nearest = 0;
-        if S::LINE_SHIFTS {
-            nearest = u32::MAX;
-            for iy in 0..ys.len {
-                for ix in 0..xs.len {
-                    let s = self.spectrum.line_shift(ys.index[iy] + xs.index[ix]);
-                    shifts[iy][ix] = s as u8;
-                    nearest = nearest.min(s);
-                }
-            }
-        }
         let mut acc = <A::W as Weight<S::Spec>>::zero();
-        for iz in 0..zs.len {
-            let mut plane = <A::W as Weight<S::Spec>>::zero();
-            for iy in 0..ys.len {
-                let base = zs.index[iz] + ys.index[iy];
-                let mut line = <A::W as Weight<S::Spec>>::line_zero();
-                for ix in 0..xs.len {
-                    let (w, g) = (xs.weight[ix], data[base + xs.index[ix]]);
-                    if S::LINE_SHIFTS {
-                        A::W::mac_shifted(&mut line, w, g, shifts[iy][ix] as u32);
-                    } else {
-                        A::W::mac_sample(&mut line, w, g);
+        if !S::LINE_SHIFTS {
+            for iz in 0..zs.len {
+                let mut plane = <A::W as Weight<S::Spec>>::zero();
+                for iy in 0..ys.len {
+                    let base = zs.index[iz] + ys.index[iy];
+                    let mut line = <A::W as Weight<S::Spec>>::line_zero();
+                    for ix in 0..xs.len {
+                        A::W::mac_sample(&mut line, xs.weight[ix], data[base + xs.index[ix]]);
                     }
+                    A::W::mac_line(&mut plane, ys.weight[iy], &line);
                 }
-                A::W::mac_line(&mut plane, ys.weight[iy], &line);
+                A::W::mac_inner(&mut acc, zs.weight[iz], &plane);
             }
-            A::W::mac_inner(&mut acc, zs.weight[iz], &plane);
+            return (acc, 0);
+        }
+        // Q15: each (jy, jx) line has its own exponent, so the innermost sum runs along z
+        // (one line, one exponent) and is brought to the spectrum's exponent once, rounded,
+        // before the x and y levels: the sums and their bounds are those of one exponent, and
+        // the weights' fraction bits keep the rounding ~14 bits below the line's own LSB. The
+        // same elements are read, in another order (the w_y w_z lines of the x taps stay in
+        // cache).
+        let mut nearest = u32::MAX;
+        for iy in 0..ys.len {
+            let mut plane = <A::W as Weight<S::Spec>>::zero();
+            for ix in 0..xs.len {
+                let at = ys.index[iy] + xs.index[ix];
+                let mut line = <A::W as Weight<S::Spec>>::line_zero();
+                for iz in 0..zs.len {
+                    A::W::mac_sample(&mut line, zs.weight[iz], data[zs.index[iz] + at]);
+                }
+                let shift = self.spectrum.line_shift(at);
+                nearest = nearest.min(shift);
+                A::W::mac_line_shifted(&mut plane, xs.weight[ix], &line, shift);
+            }
+            A::W::mac_inner(&mut acc, ys.weight[iy], &plane);
         }
         (acc, nearest)
     }

@@ -24,10 +24,12 @@
 //!   was measured to add 40% to the Q31 error at `R N = 8`. Only `w^2 + w` of the `w^3`
 //!   products per point are `i128`.
 //!
-//! A Q15 spectrum's lines sit at their own exponents ([`crate::Spectrum::line_shift`]): each
-//! product is shifted down to the spectrum's exponent (rounded) before it joins the x line
-//! ([`crate::slice::Weight::mac_shifted`]). A rounding right shift never grows a magnitude, so
-//! the bounds above hold unchanged.
+//! A Q15 spectrum's (jy, jx) lines sit at their own exponents
+//! ([`crate::Spectrum::line_shift`]): its slice sums each line along z first (the innermost
+//! level, `line` above) and shifts that sum down to the spectrum's exponent, rounded, before
+//! the next level ([`crate::slice::Weight::mac_line_shifted`]). A rounding right shift never
+//! grows a magnitude, so the bounds above hold unchanged (every axis's weights obey the same
+//! L1 bound, whichever level they sit at).
 //!
 //! A weight code `w` stands for `w * 2^exponent` ([`FixedAxis::exponent`]).
 
@@ -328,19 +330,16 @@ impl Weight<CQ15> for W15 {
         line.im += w * g.im as i32;
     }
     #[inline(always)]
-    fn mac_shifted(line: &mut Acc32, w: Self, g: CQ15, shift: u32) {
-        let w = w.0 as i32;
-        // |w g| < 2^29: a shift of 30 already rounds every product to 0.
-        let s = shift.min(30);
-        let r = |v: i32| (v + ((1 << s) >> 1)) >> s;
-        line.re += r(w * g.re as i32);
-        line.im += r(w * g.im as i32);
-    }
-    #[inline(always)]
     fn mac_line(acc: &mut Acc64, w: Self, line: &Acc32) {
         let w = w.0 as i64;
         acc.re += w * line.re as i64;
         acc.im += w * line.im as i64;
+    }
+    #[inline(always)]
+    fn mac_line_shifted(acc: &mut Acc64, w: Self, line: &Acc32, shift: u32) {
+        let w = w.0 as i64;
+        acc.re += w * shift_round(line.re as i64, shift);
+        acc.im += w * shift_round(line.im as i64, shift);
     }
     #[inline(always)]
     fn mac_inner(acc: &mut Acc64, w: Self, a: &Acc64) {
@@ -392,21 +391,21 @@ impl Weight<CQ15> for CW15 {
         line.re += wr * gr - wi * gi;
         line.im += wr * gi + wi * gr;
     }
-    #[inline(always)]
-    fn mac_shifted(line: &mut Acc64, w: Self, g: CQ15, shift: u32) {
-        let (wr, wi, gr, gi) = (w.re as i64, w.im as i64, g.re as i64, g.im as i64);
-        // |re|, |im| < 2^47: a shift of 48 already rounds them to 0.
-        let s = shift.min(48);
-        let r = |v: i64| (v + ((1 << s) >> 1)) >> s;
-        line.re += r(wr * gr - wi * gi);
-        line.im += r(wr * gi + wi * gr);
-    }
+
     #[inline(always)]
     fn mac_line(acc: &mut Acc128, w: Self, line: &Acc64) {
         let (wr, wi) = (w.re as i128, w.im as i128);
         let (lr, li) = (line.re as i128, line.im as i128);
         acc.re += wr * lr - wi * li;
         acc.im += wr * li + wi * lr;
+    }
+    #[inline(always)]
+    fn mac_line_shifted(acc: &mut Acc128, w: Self, line: &Acc64, shift: u32) {
+        let shifted = Acc64 {
+            re: shift_round(line.re, shift),
+            im: shift_round(line.im, shift),
+        };
+        <CW15 as Weight<CQ15>>::mac_line(acc, w, &shifted)
     }
     #[inline(always)]
     fn mac_inner(acc: &mut Acc128, w: Self, a: &Acc128) {
