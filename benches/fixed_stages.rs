@@ -174,7 +174,9 @@ where
     let refs = [&axes[0], &axes[1], &axes[2]];
     let dims = plan.dims();
     let centre = spectrum.centre();
-    let e = extract_fixed(&spectrum, &cam, refs, &mut ws).unwrap();
+    let e = extract_fixed(&spectrum, &cam, refs, &mut ws)
+        .unwrap()
+        .exponent;
     let slice = ws[..slice_len(cam.lu, cam.lv)].to_vec();
     let exp =
         synthesize_as::<S>(&cam, dims, centre, &DepthCue::None, e, &mut ws, &mut img).unwrap();

@@ -151,7 +151,8 @@ impl ErrorEstimate {
 /// spectrum and prepare scratch, `CQ31` workspace, `Q15` image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Memory {
-    /// Spectrum length in complex elements.
+    /// Spectrum length in complex elements (Q15: with its line shifts,
+    /// [`Plan::spectrum_len_as`]).
     pub spectrum: usize,
     /// Scratch for `prepare`, in complex (spectrum) elements.
     pub prepare_scratch: usize,

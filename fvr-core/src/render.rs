@@ -539,7 +539,11 @@ pub fn pixels_to_f32<S: Sample>(pixels: &[S::Pixel], exponent: i32, out: &mut [f
 /// - white noise of [`NOISE_LSB`] spectrum LSBs per element through the weights, against the
 ///   slice's rms: the last rounding alone measured 0.32-0.45 LSB rms against a Q31 spectrum,
 ///   but the exponential cue's cancelling weights on the sphere-and-slab volume needed 1.34
-///   LSB to cover their views (32^3, Q15, 40 views), hence 2;
+///   LSB to cover their views (32^3, Q15, 40 views, one exponent for the whole spectrum),
+///   hence 2. For Q15, whose lines keep their own exponents, the LSB is the one the slice
+///   read ([`crate::slice::FixedSlice::line_lsb`], at most
+///   [`crate::slice::LINE_NOISE_SHIFT`] bits finer than the spectrum's): with it the worst
+///   error/estimate of the 32^3 sweeps is 0.45 plain and 0.83 cued;
 /// - the weights' own quantization ([`crate::kernel::fixed::FixedAxis::quantization`], the
 ///   worst offset's, summed over the axes, times [`WEIGHT_MARGIN`]): ~2e-4 per axis for
 ///   15-bit weights, measured to add 5.4e-4 to the axis-aligned Q15 views of 32^3 blobs

@@ -29,15 +29,19 @@
 //!    centring phases are applied with one bit of headroom taken only when a line needs it.
 //! 4. **Spectrum**: the Hermitian half in [`CQ31`] / [`CQ15`] with one block exponent
 //!    ([`crate::Spectrum::exponent`]); its largest component code ([`crate::Spectrum::peak`]) is
-//!    recorded for the slice stage's bound. A Q15 spectrum takes half the bytes of an f32 one.
+//!    recorded for the slice stage's bound. Q31 aligns every line to that exponent; Q15 keeps
+//!    each (jy, jx) line at its own full scale, a byte per line recording how far below the
+//!    exponent it sits ([`crate::Spectrum::line_shift`]), so a weak line keeps its 16 bits. A
+//!    Q15 spectrum takes half the bytes of an f32 one plus a byte per line (0.4% at 32^3).
 //! 5. **Weights** ([`crate::kernel::fixed`]): per-axis, per-view tables in Q format made at view
 //!    setup from the plan's f32 polynomial tables; evaluated per point by an integer Horner
 //!    scheme (Q1.31 offsets) and scaled so that the sum of `|w|` over the taps is at most 2^30
 //!    (Q31) or 2^14 (Q15), a bound that makes every accumulation overflow-free.
 //! 6. **Slice accumulator**: Q31: `i32 x i32` products summed in `i64` per x line, rounded to
 //!    `i32` before each of the y and z levels (again `i32 x i32 -> i64`); Q15: `i16 x i16`
-//!    products summed in `i32` per x line (no overflow by the weight bound), `i32 x i16 -> i64`
-//!    for y and z. The point value is stored in the `CQ31` workspace with one slice exponent
+//!    products summed in `i32` per z line (one spectrum line, one exponent; no overflow by the
+//!    weight bound), that sum shifted to the spectrum's exponent (rounded), `i32 x i16 -> i64`
+//!    for x and y. The point value is stored in the `CQ31` workspace with one slice exponent
 //!    chosen from the a-priori bound `peak * L1_x * L1_y * L1_z` (saturation is a safety net
 //!    that bound makes unreachable).
 //! 7. **Image**: column IFFTs and per-row C2R in Q31 with exponents per column and per row,
