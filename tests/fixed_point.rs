@@ -287,6 +287,88 @@ fn exponential_cue_up_to_rn_8() {
     }
 }
 
+/// Where Q15's error comes from (the diagnosis behind the per-line exponents): the f32 path
+/// (no Q15 weights or sums) rendering the Q15 spectrum, and the exact f32 spectrum quantised to
+/// 16 bits with one exponent or with one per (jy, jx) line, next to the Q15 render; worst over
+/// the views of the sweeps. Run with
+/// `cargo test --release --test fixed_point q15_error_sources -- --ignored --nocapture`.
+#[test]
+#[ignore = "prints a diagnosis; slow"]
+fn q15_error_sources() {
+    use num_complex::Complex32;
+    // Rounds every part to 16 bits below the largest of its group (the element's line, or one
+    // group for all).
+    fn quantise(data: &[Complex32], groups: usize) -> Vec<Complex32> {
+        let mut max = vec![0.0f32; groups];
+        for (i, v) in data.iter().enumerate() {
+            max[i % groups] = max[i % groups].max(v.re.abs()).max(v.im.abs());
+        }
+        let step = |m: f32| 2f64.powi((m as f64).log2().floor() as i32 - 14);
+        let q = |x: f32, s: f64| ((x as f64 / s).round().clamp(-32768.0, 32767.0) * s) as f32;
+        data.iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let m = max[i % groups];
+                if m > 0.0 {
+                    Complex32::new(q(v.re, step(m)), q(v.im, step(m)))
+                } else {
+                    *v
+                }
+            })
+            .collect()
+    }
+    let views = test_views(12, 29);
+    for (name, vol) in [("blobs", blobs()), ("sphere+slab", sphere_and_slab(DIMS))] {
+        for rn in [0.0, 2.0, 8.0] {
+            let r = rn / 32.0;
+            let eps = if r == 0.0 { 1e-6 } else { 1e-5 };
+            let req = PlanRequest {
+                max_extinction: r,
+                ..shared(eps)
+            };
+            let plan = Plan::new(DIMS, &req).unwrap();
+            let trio = Trio::new(&plan, &vol, Background::Value(0.0));
+            let grid = plan.grid();
+            let lines = (grid[0] / 2 + 1) * grid[1];
+            let q15 = trio.q15.spectrum(&plan);
+            let as_f32 = |spec: Vec<Complex32>| Prepared::<f32> {
+                spec,
+                background: 0.0,
+                exponent: 0,
+            };
+            let stored = q15.data().iter().enumerate().map(|(i, c)| {
+                let e = q15.exponent() - q15.line_shift(i % lines) as i32;
+                Complex32::new(c.re as f32, c.im as f32) * 2f32.powi(e)
+            });
+            let spectra = [
+                as_f32(stored.collect()),
+                as_f32(quantise(&trio.f32.spec, 1)),
+                as_f32(quantise(&trio.f32.spec, lines)),
+            ];
+            let mut worst = [0.0f64; 4];
+            for (i, view) in views.iter().enumerate() {
+                let size = size_for(i, view, DIMS);
+                let cam = Camera::new(view, size, DIMS).unwrap();
+                let exact = exact_image_weighted(&vol, DIMS, &cam, 0.0, |t| (-r * t).exp());
+                let frame = Frame {
+                    cue: cue(r),
+                    ..Frame::plain(*view, size)
+                };
+                for (k, s) in spectra.iter().enumerate() {
+                    worst[k] = worst[k].max(rel_l2(&s.render(&plan, &frame).unwrap(), &exact));
+                }
+                let q15 = trio.q15.render(&plan, &frame).unwrap();
+                worst[3] = worst[3].max(rel_l2(&q15, &exact));
+            }
+            eprintln!(
+                "diagnosis: {name} R.N={rn}: f32 path on the Q15 spectrum {:.2e}, on the exact \
+                 spectrum in 16 bits with one exponent {:.2e}, one per line {:.2e}; Q15 {:.2e}",
+                worst[0], worst[1], worst[2], worst[3]
+            );
+        }
+    }
+}
+
 /// Full scale: every sample at the largest value (f32 1.0, u16 65535, i16 -32768), and a single
 /// full-scale voxel (at the centre and in the corner, where the deapodization is largest). An
 /// overflow or a wrap-around anywhere would show as an O(1) error.
