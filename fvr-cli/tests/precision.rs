@@ -393,9 +393,15 @@ fn info_reports_memory_per_precision() {
     assert_eq!(q["render"]["precision"], "q15");
     assert_eq!(q["render"]["plan"]["precision"], "q15");
     let bytes = |j: &serde_json::Value, k: &str| j["render"]["memory"][k].as_u64().unwrap();
-    // Q15 halves the spectrum (CQ15 = 4 bytes against 8); the workspace is CQ31 (8 bytes), the
-    // same element size as f32's Complex32 but laid out for the fixed-point passes.
-    assert_eq!(2 * bytes(&q, "spectrum_bytes"), bytes(&f, "spectrum_bytes"));
+    // Q15 halves the spectrum's codes (CQ15 = 4 bytes against 8) and adds a byte per (jy, jx)
+    // line for the line's exponent: the 32^3 phantom pads to 64^3 (sigma 2), 33 x 64 lines. The
+    // workspace is CQ31 (8 bytes), the same element size as f32's Complex32 but laid out for
+    // the fixed-point passes.
+    let lines = (64 / 2 + 1) * 64;
+    assert_eq!(
+        bytes(&q, "spectrum_bytes"),
+        bytes(&f, "spectrum_bytes") / 2 + lines
+    );
     assert_eq!(bytes(&q31, "spectrum_bytes"), bytes(&f, "spectrum_bytes"));
     assert_ne!(bytes(&q, "workspace_bytes"), bytes(&f, "workspace_bytes"));
     assert_ne!(bytes(&q, "total_bytes"), bytes(&f, "total_bytes"));
