@@ -95,6 +95,14 @@ impl Precision {
         !matches!(self, Precision::F32)
     }
 
+    /// Whether the format's stored spectrum keeps an exponent per (jy, jx) line (a byte of line
+    /// shift each, see [`crate::spectrum`]): Q15 only. Q31's 32 bits relative to the largest
+    /// element lose nothing measurable when the lines are aligned to one exponent (Q31 equals
+    /// f32 on every accuracy test); Q15's 16 bits do, on strongly cued views of hard volumes.
+    pub const fn line_shifts(self) -> bool {
+        matches!(self, Precision::Q15)
+    }
+
     /// Bytes of one spectrum (and prepare scratch) element.
     pub const fn spectrum_element_bytes(self) -> usize {
         match self {
@@ -492,9 +500,9 @@ pub trait Sample: sealed::Sealed + Copy + Default + core::fmt::Debug + PartialEq
     const BLOCK_FLOAT: bool;
     /// Bits a pixel code drops relative to the Q31 work codes (16 for Q15).
     const PIXEL_SHIFT: i32;
-    /// The stored spectrum keeps an exponent per (jy, jx) line (Q15; see
-    /// [`crate::spectrum`]): a table of line shifts follows the codes.
-    const LINE_SHIFTS: bool;
+    /// The stored spectrum keeps an exponent per (jy, jx) line ([`Precision::line_shifts`]): a
+    /// table of line shifts follows the codes.
+    const LINE_SHIFTS: bool = Self::PRECISION.line_shifts();
 
     /// Deapodization factor as stored in the prepare scratch.
     fn deapod_entry(factor: f64) -> Self::Spec;
@@ -568,7 +576,6 @@ impl Sample for f32 {
     const PIXEL_ZERO: f32 = 0.0;
     const BLOCK_FLOAT: bool = false;
     const PIXEL_SHIFT: i32 = 0;
-    const LINE_SHIFTS: bool = false;
     const TWIDDLES: bool = true;
 
     fn deapod_entry(factor: f64) -> Complex32 {
@@ -666,7 +673,7 @@ impl Sample for f32 {
 }
 
 macro_rules! fixed_sample {
-    ($t:ty, $spec:ty, $pixel:expr, $prec:expr, $pshift:expr, $lines:expr) => {
+    ($t:ty, $spec:ty, $pixel:expr, $prec:expr, $pshift:expr) => {
         impl Sample for $t {
             type Spec = $spec;
             type Work = CQ31;
@@ -677,7 +684,6 @@ macro_rules! fixed_sample {
             const PIXEL_ZERO: $t = $pixel;
             const BLOCK_FLOAT: bool = true;
             const PIXEL_SHIFT: i32 = $pshift;
-            const LINE_SHIFTS: bool = $lines;
             const TWIDDLES: bool = false;
 
             fn deapod_entry(factor: f64) -> $spec {
@@ -763,11 +769,8 @@ macro_rules! fixed_sample {
     };
 }
 
-// Q31's 32 bits relative to the largest element lose nothing measurable when the spectrum is
-// aligned to one exponent; Q15's 16 bits do (the cued views of hard volumes, see
-// `crate::spectrum`), so Q15 keeps an exponent per line.
-fixed_sample!(Q31, CQ31, Q31(0), Precision::Q31, 0, false);
-fixed_sample!(Q15, CQ15, Q15(0), Precision::Q15, 16, true);
+fixed_sample!(Q31, CQ31, Q31(0), Precision::Q31, 0);
+fixed_sample!(Q15, CQ15, Q15(0), Precision::Q15, 16);
 
 /// A deapodization factor as (mantissa in `[2^(B-1), 2^B)`, exponent): `f = m 2^e`.
 fn fx_deapod_entry<F: Fx>(factor: f64) -> F {

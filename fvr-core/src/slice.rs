@@ -876,10 +876,11 @@ where
         }
         // Q15: each (jy, jx) line has its own exponent, so the innermost sum runs along z
         // (one line, one exponent) and is brought to the spectrum's exponent once, rounded,
-        // before the x and y levels: the sums and their bounds are those of one exponent, and
-        // the weights' fraction bits keep the rounding ~14 bits below the line's own LSB. The
-        // same elements are read, in another order (the w_y w_z lines of the x taps stay in
-        // cache).
+        // before the x and y levels: the sums and their bounds are those of one exponent. The
+        // z weights' 14 or more fraction bits keep that rounding 14 bits below the spectrum's
+        // LSB, far below the noise the prepare FFTs leave in every line (about half that LSB,
+        // see LINE_NOISE_SHIFT). The same elements are read in another order (the w_y w_z
+        // lines of the x taps stay in cache).
         let mut nearest = u32::MAX;
         for iy in 0..ys.len {
             let mut plane = <A::W as Weight<S::Spec>>::zero();

@@ -36,9 +36,11 @@ use num_complex::Complex32;
 /// the line shifts (one byte per (jy, jx) line).
 pub const fn stored_len(grid: [usize; 3], precision: Precision) -> usize {
     let lines = half_len(grid[0]) * grid[1];
-    let shifts = match precision {
-        Precision::Q15 => lines.div_ceil(4),
-        _ => 0,
+    // Four byte-sized shifts per CQ15, the only format with them.
+    let shifts = if precision.line_shifts() {
+        lines.div_ceil(4)
+    } else {
+        0
     };
     lines * grid[2] + shifts
 }
