@@ -29,15 +29,19 @@
 //!    centring phases are applied with one bit of headroom taken only when a line needs it.
 //! 4. **Spectrum**: the Hermitian half in [`CQ31`] / [`CQ15`] with one block exponent
 //!    ([`crate::Spectrum::exponent`]); its largest component code ([`crate::Spectrum::peak`]) is
-//!    recorded for the slice stage's bound. A Q15 spectrum takes half the bytes of an f32 one.
+//!    recorded for the slice stage's bound. Q31 aligns every line to that exponent; Q15 keeps
+//!    each (jy, jx) line at its own full scale, a byte per line recording how far below the
+//!    exponent it sits ([`crate::Spectrum::line_shift`]), so a weak line keeps its 16 bits. A
+//!    Q15 spectrum takes half the bytes of an f32 one plus a byte per line (0.4% at 32^3).
 //! 5. **Weights** ([`crate::kernel::fixed`]): per-axis, per-view tables in Q format made at view
 //!    setup from the plan's f32 polynomial tables; evaluated per point by an integer Horner
 //!    scheme (Q1.31 offsets) and scaled so that the sum of `|w|` over the taps is at most 2^30
 //!    (Q31) or 2^14 (Q15), a bound that makes every accumulation overflow-free.
 //! 6. **Slice accumulator**: Q31: `i32 x i32` products summed in `i64` per x line, rounded to
 //!    `i32` before each of the y and z levels (again `i32 x i32 -> i64`); Q15: `i16 x i16`
-//!    products summed in `i32` per x line (no overflow by the weight bound), `i32 x i16 -> i64`
-//!    for y and z. The point value is stored in the `CQ31` workspace with one slice exponent
+//!    products summed in `i32` per z line (one spectrum line, one exponent; no overflow by the
+//!    weight bound), that sum shifted to the spectrum's exponent (rounded), `i32 x i16 -> i64`
+//!    for x and y. The point value is stored in the `CQ31` workspace with one slice exponent
 //!    chosen from the a-priori bound `peak * L1_x * L1_y * L1_z` (saturation is a safety net
 //!    that bound makes unreachable).
 //! 7. **Image**: column IFFTs and per-row C2R in Q31 with exponents per column and per row,
@@ -89,6 +93,14 @@ impl Precision {
     /// Whether the format is fixed point (integer only per sample).
     pub const fn is_fixed(self) -> bool {
         !matches!(self, Precision::F32)
+    }
+
+    /// Whether the format's stored spectrum keeps an exponent per (jy, jx) line (a byte of line
+    /// shift each, see [`crate::spectrum`]): Q15 only. Q31's 32 bits relative to the largest
+    /// element lose nothing measurable when the lines are aligned to one exponent (Q31 equals
+    /// f32 on every accuracy test); Q15's 16 bits do, on strongly cued views of hard volumes.
+    pub const fn line_shifts(self) -> bool {
+        matches!(self, Precision::Q15)
     }
 
     /// Bytes of one spectrum (and prepare scratch) element.
@@ -488,6 +500,9 @@ pub trait Sample: sealed::Sealed + Copy + Default + core::fmt::Debug + PartialEq
     const BLOCK_FLOAT: bool;
     /// Bits a pixel code drops relative to the Q31 work codes (16 for Q15).
     const PIXEL_SHIFT: i32;
+    /// The stored spectrum keeps an exponent per (jy, jx) line ([`Precision::line_shifts`]): a
+    /// table of line shifts follows the codes.
+    const LINE_SHIFTS: bool = Self::PRECISION.line_shifts();
 
     /// Deapodization factor as stored in the prepare scratch.
     fn deapod_entry(factor: f64) -> Self::Spec;
@@ -530,6 +545,11 @@ pub trait Sample: sealed::Sealed + Copy + Default + core::fmt::Debug + PartialEq
     fn put_exp(table: &mut [Self::Spec], i: usize, e: i32);
     /// See [`Sample::put_exp`].
     fn get_exp(table: &[Self::Spec], i: usize) -> i32;
+    /// Stores shift `i` of a table of line shifts packed in spectrum elements (one byte each:
+    /// four per `CQ15`, eight per `CQ31`; unused in f32).
+    fn put_shift(table: &mut [Self::Spec], i: usize, s: u8);
+    /// See [`Sample::put_shift`].
+    fn get_shift(table: &[Self::Spec], i: usize) -> u32;
     /// The largest component code (0 in f32).
     fn peak(data: &[Self::Spec]) -> u64;
     /// Whether every element is finite (fixed-point codes always are).
@@ -628,6 +648,10 @@ impl Sample for f32 {
     fn get_exp(_: &[Complex32], _: usize) -> i32 {
         0
     }
+    fn put_shift(_: &mut [Complex32], _: usize, _: u8) {}
+    fn get_shift(_: &[Complex32], _: usize) -> u32 {
+        0
+    }
     fn finite(data: &[Complex32]) -> bool {
         data.iter().all(|z| z.re.is_finite() && z.im.is_finite())
     }
@@ -717,6 +741,13 @@ macro_rules! fixed_sample {
             }
             fn get_exp(table: &[$spec], i: usize) -> i32 {
                 fx_get_exp(table, i)
+            }
+            fn put_shift(table: &mut [$spec], i: usize, s: u8) {
+                fx_put_shift(table, i, s)
+            }
+            #[inline(always)]
+            fn get_shift(table: &[$spec], i: usize) -> u32 {
+                fx_get_shift(table, i)
             }
             fn finite(_: &[$spec]) -> bool {
                 true
@@ -844,6 +875,35 @@ fn fx_get_exp<F: Fx>(table: &[F], i: usize) -> i32 {
         let v = table[i / 2];
         (if i.is_multiple_of(2) { v.re() } else { v.im() }) as i32
     }
+}
+
+/// Bytes of a fixed-point element (`CQ15`: 4, `CQ31`: 8): the line shifts packed per element.
+const fn bytes_per_element<F: Fx>() -> usize {
+    (F::BITS as usize + 1) / 4
+}
+
+/// The element's two codes as one bit pattern (the real part in the low half).
+#[inline(always)]
+fn fx_bits<F: Fx>(v: F) -> u64 {
+    let half = F::BITS + 1;
+    let mask = u64::MAX >> (64 - half);
+    (v.re() as u64 & mask) | ((v.im() as u64 & mask) << half)
+}
+
+fn fx_put_shift<F: Fx>(table: &mut [F], i: usize, s: u8) {
+    let per = bytes_per_element::<F>();
+    let half = F::BITS + 1;
+    let at = 8 * (i % per) as u32;
+    let bits = (fx_bits(table[i / per]) & !(0xFF << at)) | ((s as u64) << at);
+    // Sign-extend each half back to its code.
+    let part = |b: u64| ((b << (64 - half)) as i64) >> (64 - half);
+    table[i / per] = F::make(part(bits), part(bits >> half));
+}
+
+#[inline(always)]
+fn fx_get_shift<F: Fx>(table: &[F], i: usize) -> u32 {
+    let per = bytes_per_element::<F>();
+    ((fx_bits(table[i / per]) >> (8 * (i % per))) & 0xFF) as u32
 }
 
 /// Shifts `buf` left until its largest component is in `[2^(B-1), 2^B)`; returns the shift.
@@ -1138,6 +1198,16 @@ mod tests {
         for (i, &e) in vals.iter().enumerate() {
             assert_eq!(fx_get_exp(&a, i), e);
             assert_eq!(fx_get_exp(&b, i), e);
+        }
+        let shifts = [0u8, 255, 1, 128, 7, 0, 200, 99, 3, 4, 5, 6];
+        let (mut a, mut b) = (std::vec![CQ31::ZERO; 2], std::vec![CQ15::ZERO; 3]);
+        for (i, &s) in shifts.iter().enumerate() {
+            fx_put_shift(&mut a, i, s);
+            fx_put_shift(&mut b, i, s);
+        }
+        for (i, &s) in shifts.iter().enumerate() {
+            assert_eq!(fx_get_shift(&a, i), s as u32);
+            assert_eq!(fx_get_shift(&b, i), s as u32);
         }
     }
 
