@@ -358,6 +358,29 @@ pub unsafe fn window_taps<W: Weight, V: Vector, const NV: usize>(
 ) -> [V; NV] {
     let mut acc = [V::zero(); NV];
     let (ny, nz) = (ny.min(MAX_WIDTH), nz.min(MAX_WIDTH));
+    if V::FLOATS * NV > 16 {
+        // Rows of more than two ymm registers (9 or more taps): `2 NV` accumulators already
+        // give enough independent FMA chains, and the even/odd sets below would need more
+        // vector registers than AVX2 has (16), spilling in the innermost loop.
+        for iz in 0..nz {
+            let zb = base + z_offset[iz] as usize;
+            let mut a = [V::zero(); NV];
+            let mut b = [V::zero(); NV];
+            for iy in 0..ny {
+                let at = zb + y_offset[iy] as usize;
+                for k in 0..NV {
+                    // SAFETY: `at + V::FLOATS * (k + 1) <= base + max z offset + max y offset +
+                    // V::FLOATS * NV <= data.len()` (this function's contract).
+                    let row = unsafe { load_unchecked::<V>(data, at + V::FLOATS * k) };
+                    W::fma_pair(&mut a[k], &mut b[k], row, y_weight[iy]);
+                }
+            }
+            for k in 0..NV {
+                acc[k] = W::fma(acc[k], W::join(a[k], b[k]), z_weight[iz]);
+            }
+        }
+        return acc;
+    }
     for iz in 0..nz {
         let zb = base + z_offset[iz] as usize;
         // Two sets of accumulators, even and odd y taps: the FMA latency (4 cycles) would
@@ -1470,6 +1493,61 @@ mod tests {
         }
         for w in 3..=8 {
             assert!(widths.contains(&w), "width {w} not covered: {widths:?}");
+        }
+    }
+
+    /// `window_taps` (the depth cues' accumulation) against the scalar sum for complex
+    /// weights, at every row layout `cued::x_layout` dispatches: one f32x8, one f32x16, three
+    /// f32x8 and two f32x16 (the last two take the single-accumulator loop).
+    #[test]
+    #[allow(unsafe_code)]
+    fn window_taps_match_scalar_for_every_layout() {
+        use wide::f32x16;
+        let row = 40;
+        let data: Vec<f32> = (0..2 * row * 17 * 17 + 64)
+            .map(|i| ((i * 7919 % 1013) as f32 - 500.0) * 1e-3)
+            .collect();
+        fn run<V: Vector, const NV: usize>(data: &[f32], row: usize, w: usize) {
+            let mk = |t: usize| Complex32::new(0.1 + 0.07 * t as f32, 0.3 - 0.05 * t as f32);
+            let part = part_for_test(mk, 3, w.min(MAX_WIDTH), row);
+            let mut zo = [0i32; MAX_WIDTH];
+            let mut yo = [0i32; MAX_WIDTH];
+            let mut zw = [Complex32::new(0.0, 0.0); MAX_WIDTH];
+            let mut yw = zw;
+            for t in 0..w {
+                zo[t] = part.z_offset[t] as i32;
+                yo[t] = part.y_offset[t] as i32;
+                zw[t] = part.z_weight[t];
+                yw[t] = part.y_weight[t];
+            }
+            let base = 2 * part.x_index[0];
+            let reach =
+                base + *zo.iter().max().unwrap() as usize + *yo.iter().max().unwrap() as usize;
+            assert!(reach + V::FLOATS * NV <= data.len());
+            // SAFETY: checked just above (window_taps' contract); offsets are non-negative.
+            let acc =
+                unsafe { window_taps::<Complex32, V, NV>(data, base, &zo, &zw, w, &yo, &yw, w) };
+            let mut xw = [Complex32::new(0.0, 0.0); MAX_WIDTH];
+            xw[..w].copy_from_slice(&part.x_weight[..w]);
+            let got = Complex32::dot_lanes(&acc, &xw);
+            let want = accumulate_scalar(data, &part);
+            assert!(
+                (got - want).norm() <= 1e-5 * (1.0 + want.norm()),
+                "w {w}, {} x {NV}: {got} vs {want}",
+                V::FLOATS
+            );
+        }
+        for w in 1..=4 {
+            run::<f32x8, 1>(&data, row, w);
+        }
+        for w in 5..=8 {
+            run::<f32x16, 1>(&data, row, w);
+        }
+        for w in 9..=12 {
+            run::<f32x8, 3>(&data, row, w);
+        }
+        for w in 13..=16 {
+            run::<f32x16, 2>(&data, row, w);
         }
     }
 
