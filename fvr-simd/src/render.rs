@@ -79,8 +79,8 @@ struct Block {
 
 /// Vectors (4 columns each) per column block of the slice. Phase 1 hands the blocks out one at
 /// a time to whichever thread is free: a view's cost is far from even across its columns (the
-/// points near the Hermitian plane `kx = 0` or the x Nyquist take the general path, and the
-/// share of new spectrum lines per point varies), so halving the columns between two threads
+/// points near the Hermitian plane `kx = 0` or the x Nyquist take two windows, and the share
+/// of new spectrum lines per point varies), so halving the columns between two threads
 /// left one waiting 10-40% of the slice time on many views. Blocks of 16 columns keep the
 /// imbalance to a fraction of one block, and each block's column FFTs still batch 4 vectors.
 /// Fixed, not per thread count: every point's value and every column FFT are the same with 1,
