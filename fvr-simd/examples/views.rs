@@ -124,7 +124,6 @@ fn main() {
         let (lu, lv) = (cam.lu, cam.lv);
         let mut general = 0usize;
         let mut total = 0usize;
-        let mut p = fvr_simd::slice::FastTaps::default();
         let mut pair = [fvr_simd::slice::FastTaps::default(); 2];
         // Distinct 64-byte lines the view's loads touch (each tap row read as the fast path
         // reads it: the 2w floats of its taps, `slice::x_window`).
@@ -168,9 +167,7 @@ fn main() {
                 let su = a as f64 / lu as f64;
                 let kf = [0, 1, 2].map(|d| su * cam.right[d] + sv * cam.up[d]);
                 total += 1;
-                if !setup.fast_setup::<f32x16, 5>(data, kf, &mut p)
-                    && setup.fast_setup_mirrored::<f32x16, 5>(data, kf, &mut pair) == 0
-                {
+                if setup.fast_entries::<f32x16, 5>(data, kf, &mut pair) == 0 {
                     general += 1;
                 }
             }

@@ -27,8 +27,8 @@
 
 use crate::simd::Vector;
 use crate::slice::{
-    evaluate, fold_x, point_frequency, walk_along_up, walk_block, window_taps, BlockOut, Part,
-    PointFix, PointTaps, Weight, CHUNK,
+    evaluate, fold_x, point_frequency, point_multiplier, walk_along_up, walk_block, window_taps,
+    BlockOut, Part, PointFix, PointTaps, Weight, CHUNK,
 };
 use fvr_core::kernel::table::MAX_WIDTH;
 use fvr_core::slice::AxisKernel;
@@ -347,10 +347,7 @@ pub(crate) fn fill_block_tables<A, V: Vector, const NV: usize>(
         let mut n = 0;
         for p in pts {
             let k = point_frequency(camera, p.a as f64 * inv_lu, p.sv);
-            let m = match &o.shade {
-                Some(s) => s.at(k) * (o.pu[p.a] * o.pv[p.ib]),
-                None => o.pu[p.a] * o.pv[p.ib],
-            };
+            let m = point_multiplier(o.pu, o.pv, &o.shade, p, k);
             if setup.fast_setup(first, k, V::FLOATS * NV, &mut fast[n]) {
                 slot[n] = p.at;
                 mul[n] = m;

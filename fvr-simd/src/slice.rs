@@ -536,7 +536,7 @@ pub struct Setup {
     /// For a point whose x window crosses kx = 0 by `s` taps (`start = -s`, `0 < s < w`),
     /// `[s][0]` the x coefficients of its direct window read from x = 0 and `[s][1]` those of
     /// its mirrored window read from x = 1, each in [`x_window`]'s lanes (zero where the lane
-    /// is not one of that window's taps). See [`Setup::fast_setup_mirrored`].
+    /// is not one of that window's taps). See [`Setup::fast_entries`].
     mirror_coeffs: [[[f32x8; MAX_DEGREE + 1]; 2]; 8],
     /// For a point whose x window passes the x Nyquist `Mx/2` by `e` taps (`0 < e < w`),
     /// `[e][0]` the x coefficients of its direct window (taps up to `Mx/2`) and `[e][1]` those
@@ -856,6 +856,28 @@ impl Setup {
         self.fast_direct::<V, N>(data, at, out)
     }
 
+    /// Every fast setup of a point at once: one entry in `out[0]` when its x taps lie inside
+    /// the stored half ([`Setup::fast_setup`]), two when its window crosses kx = 0 or the x
+    /// Nyquist ([`Setup::fast_split`]), 0 when the point needs the general path. The point's
+    /// value is the sum of [`fast_finish`] over the entries. The fold and the tap starts are
+    /// computed once for both tries.
+    #[inline(always)]
+    pub fn fast_entries<V: Vector, const N: usize>(
+        &self,
+        data: &[f32],
+        k: [f64; 3],
+        out: &mut [FastTaps; 2],
+    ) -> usize {
+        let Some(at) = self.fast_start::<V, N>(k) else {
+            return 0;
+        };
+        if self.fast_direct::<V, N>(data, at, &mut out[0]) {
+            1
+        } else {
+            self.fast_split::<V, N>(data, at, out)
+        }
+    }
+
     /// What every fast point needs first: the folded frequency's tap starts, the Horner
     /// arguments `2u - 1` per axis, the flip and the sign; `None` if the fast path cannot
     /// take width `N` with vectors `V` at all.
@@ -958,21 +980,18 @@ impl Setup {
     /// Returns the entries written to `out` (2), or 0 when the point needs the general path.
     /// Same taps and weights as [`Setup::point`].
     #[inline(always)]
-    pub fn fast_setup_mirrored<V: Vector, const N: usize>(
+    fn fast_split<V: Vector, const N: usize>(
         &self,
         data: &[f32],
-        k: [f64; 3],
+        at: FastStart,
         out: &mut [FastTaps; 2],
     ) -> usize {
-        let Some(FastStart {
+        let FastStart {
             start,
             v,
             flip,
             sign,
-        }) = self.fast_start::<V, N>(k)
-        else {
-            return 0;
-        };
+        } = at;
         let half_x = self.grid[0] / 2;
         let n = N as i64;
         // The direct window's base, the wrapped window's base, their x coefficient sets and
@@ -1162,6 +1181,24 @@ pub(crate) struct BlockOut<'o> {
     pub shade: Option<Shading>,
 }
 
+/// What the slice value of point `p` (frequency `k`) is multiplied by as it is written: its
+/// column and row phases `pu`, `pv` (with `1/(Lu Lv)`; [`BlockOut`]'s), and the shading
+/// multiplier if lit. Fields rather than the `BlockOut`, whose `out` the fill loops hold.
+#[inline(always)]
+pub(crate) fn point_multiplier(
+    pu: &[Complex32],
+    pv: &[Complex32],
+    shade: &Option<Shading>,
+    p: &WalkPoint,
+    k: [f64; 3],
+) -> Complex32 {
+    let phase = pu[p.a] * pv[p.ib];
+    match shade {
+        Some(s) => s.at(k) * phase,
+        None => phase,
+    }
+}
+
 /// The frequency of slice point `(a, ib)` as fvr-core's `Camera::frequency` forms it (`1/L` is
 /// a power of two, so the products are the quotients).
 #[inline(always)]
@@ -1287,32 +1324,26 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
     let mut slot = [0usize; 2 * CHUNK];
     let mut mul = [Complex32::new(1.0, 0.0); 2 * CHUNK];
     let mut add = [false; 2 * CHUNK];
-    let mut pair = [FastTaps::default(); 2];
     let out = o.out;
     let along_up = walk_along_up(camera);
     walk_block(camera, along_up, o.cols.clone(), o.stride, CHUNK, |pts| {
         let mut n = 0;
         for p in pts {
             let k = point_frequency(camera, p.a as f64 * inv_lu, p.sv);
-            let m = match &o.shade {
-                Some(s) => s.at(k) * (o.pu[p.a] * o.pv[p.ib]),
-                None => o.pu[p.a] * o.pv[p.ib],
+            let m = point_multiplier(o.pu, o.pv, &o.shade, p, k);
+            // At most two entries per point and CHUNK points per call: room for two is left.
+            let entries = match fast[n..].first_chunk_mut::<2>() {
+                Some(pair) => setup.fast_entries::<V, N>(first, k, pair),
+                None => 0,
             };
-            if setup.fast_setup::<V, N>(first, k, &mut fast[n]) {
-                fast[n].prefetch::<N>(first);
-                slot[n] = p.at;
-                mul[n] = m;
-                add[n] = false;
-                n += 1;
-            } else if setup.fast_setup_mirrored::<V, N>(first, k, &mut pair) == 2 {
-                for (i, t) in pair.iter().enumerate() {
-                    t.prefetch::<N>(first);
-                    fast[n] = *t;
-                    slot[n] = p.at;
-                    mul[n] = m;
-                    add[n] = i == 1;
-                    n += 1;
+            if entries > 0 {
+                for i in n..n + entries {
+                    fast[i].prefetch::<N>(first);
+                    slot[i] = p.at;
+                    mul[i] = m;
+                    add[i] = i > n;
                 }
+                n += entries;
             } else {
                 let fix = setup.point(k, &mut taps);
                 for (c, data) in datas.iter().enumerate() {
@@ -1422,8 +1453,8 @@ mod tests {
         }
     }
 
-    /// Points whose x window crosses kx = 0: the two fast windows of
-    /// `fast_setup_mirrored` sum to the general path's value, for every fast width (f32x8
+    /// Points whose x window crosses kx = 0 or the x Nyquist: the two fast windows of
+    /// `fast_entries` sum to the general path's value, for every fast width (f32x8
     /// and the overlapping f32x16 halves), both flips, odd and even grids' period signs.
     #[test]
     #[cfg_attr(miri, ignore = "plans and prepares spectra: hours under Miri")]
@@ -1458,7 +1489,7 @@ mod tests {
                 let fix = setup.point(k, &mut taps);
                 let want = evaluate::<f32, 4>(data, &taps);
                 let want = (if fix.flip { want.conj() } else { want }) * fix.sign;
-                if setup.fast_setup_mirrored::<V, N>(data, k, &mut pair) == 2 {
+                if setup.fast_entries::<V, N>(data, k, &mut pair) == 2 {
                     hits += 1;
                     let got =
                         fast_finish::<V, N>(data, &pair[0]) + fast_finish::<V, N>(data, &pair[1]);
