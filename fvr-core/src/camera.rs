@@ -25,6 +25,24 @@ pub struct View {
 }
 
 impl View {
+    /// View `i` of `k` spread evenly over the sphere, the Fibonacci lattice `fvr bench` and
+    /// the peer benchmark (`benches/peers`) share: `z = 1 - (2i+1)/k`, `r = sqrt(1 - z^2)`,
+    /// direction `(r cos phi, r sin phi, z)` with `phi = i pi (3 - sqrt 5)`; up hint (0, 1, 0),
+    /// or (0, 0, 1) when `|V_y| > 0.99`. `k = 0` is taken as 1.
+    pub fn fibonacci(i: usize, k: usize) -> View {
+        let golden = core::f64::consts::PI * (3.0 - libm::sqrt(5.0));
+        let z = 1.0 - (2 * i + 1) as f64 / k.max(1) as f64;
+        let r = libm::sqrt((1.0 - z * z).max(0.0));
+        let phi = i as f64 * golden;
+        let direction = [r * libm::cos(phi), r * libm::sin(phi), z];
+        let up = if libm::fabs(direction[1]) > 0.99 {
+            [0.0, 0.0, 1.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        View { direction, up }
+    }
+
     /// A view along `direction` with the default up hint (0, 1, 0).
     pub fn along(direction: [f64; 3]) -> View {
         View {
@@ -220,6 +238,31 @@ pub fn box_chord(b: [f64; 3], dir: [f64; 3], dims: [usize; 3]) -> Option<(f64, f
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fibonacci_views_cover_the_sphere_evenly() {
+        let k = 64;
+        let mut mean = [0.0f64; 3];
+        for i in 0..k {
+            let v = View::fibonacci(i, k);
+            let d = v.direction;
+            assert!((dot(d, d) - 1.0).abs() < 1e-12, "view {i}: {d:?}");
+            assert!((d[2] - (1.0 - (2 * i + 1) as f64 / k as f64)).abs() < 1e-15);
+            let want_up = if d[1].abs() > 0.99 {
+                [0.0, 0.0, 1.0]
+            } else {
+                [0.0, 1.0, 0.0]
+            };
+            assert_eq!(v.up, want_up);
+            for a in 0..3 {
+                mean[a] += d[a] / k as f64;
+            }
+        }
+        // Evenly spread: the directions average to (nearly) nothing.
+        assert!(dot(mean, mean).sqrt() < 0.05, "{mean:?}");
+        let d = View::fibonacci(0, 0).direction;
+        assert!(d.iter().all(|x| x.is_finite()));
+    }
 
     #[test]
     fn basis_matches_design_convention() {

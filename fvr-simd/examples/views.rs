@@ -11,25 +11,6 @@ use fvr_core::{Background, Camera, ImageSize, Plan, PlanRequest, View};
 use std::time::Instant;
 use wide::f32x16;
 
-/// The bench's views (fvr-cli `fibonacci_views`).
-fn fibonacci_views(k: usize) -> Vec<View> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..k)
-        .map(|i| {
-            let z = 1.0 - (2 * i + 1) as f64 / k as f64;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let phi = i as f64 * golden;
-            let d = [r * phi.cos(), r * phi.sin(), z];
-            let up = if d[1].abs() > 0.99 {
-                [0.0, 0.0, 1.0]
-            } else {
-                [0.0, 1.0, 0.0]
-            };
-            View { direction: d, up }
-        })
-        .collect()
-}
-
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(128);
@@ -57,7 +38,8 @@ fn main() {
     };
     let mut r = fvr_simd::Renderer::new(&spec, threads).unwrap();
     let mut img = vec![0.0f32; n * n];
-    let mut views = fibonacci_views(k);
+    // The bench's views (fvr-cli's `fibonacci_views`).
+    let mut views: Vec<View> = (0..k).map(|i| View::fibonacci(i, k)).collect();
     if let Ok(d) = std::env::var("DIR") {
         let d: Vec<f64> = d.split(',').map(|x| x.parse().unwrap()).collect();
         views = vec![View::along([d[0], d[1], d[2]])];

@@ -118,23 +118,9 @@ pub struct BenchReport {
     pub notes: Vec<String>,
 }
 
-/// The peer benchmark's views: `z = 1 - (2i+1)/K`, `phi = i pi (3 - sqrt 5)`.
+/// The peer benchmark's views ([`View::fibonacci`]).
 pub fn fibonacci_views(k: usize) -> Vec<View> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..k)
-        .map(|i| {
-            let z = 1.0 - (2 * i + 1) as f64 / k as f64;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let phi = i as f64 * golden;
-            let d = [r * phi.cos(), r * phi.sin(), z];
-            let up = if d[1].abs() > 0.99 {
-                [0.0, 0.0, 1.0]
-            } else {
-                [0.0, 1.0, 0.0]
-            };
-            View { direction: d, up }
-        })
-        .collect()
+    (0..k).map(|i| View::fibonacci(i, k)).collect()
 }
 
 fn median(v: &[f64]) -> f64 {
