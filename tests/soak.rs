@@ -387,6 +387,29 @@ fn percent(part: f64, whole: f64) -> f64 {
     100.0 * part / whole
 }
 
+/// The exact image of the blobs for `cam` with extinction `r` (closed form, into `exact`),
+/// plus the background `bg`'s box term along each pixel's chord, as f64 into `exact64`.
+fn exact_image(
+    blobs: &[fvr_core::phantom::Blob],
+    cam: &fvr_core::Camera,
+    frame: &Frame,
+    r: f64,
+    bg: f64,
+    exact: &mut [f32],
+    exact64: &mut [f64],
+) {
+    closed_form_image(blobs, cam, r, exact).unwrap();
+    for row in 0..cam.size.height {
+        for col in 0..cam.size.width {
+            let k = row * cam.size.width + col;
+            let b = cam.pixel(row, col);
+            let boxed = fvr_core::camera::box_chord(b, cam.dir, DIMS)
+                .map_or(0.0, |(t0, t1)| bg * frame.cue.integral(t0, t1));
+            exact64[k] = exact[k] as f64 + boxed;
+        }
+    }
+}
+
 #[test]
 fn soak_simd_renderer() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -540,18 +563,16 @@ fn soak_simd_renderer() {
                 _ => None,
             };
             if let (Some(r), None) = (r, frame.light) {
-                let cam = report.camera;
-                closed_form_image(&blobs, &cam, r, &mut exact).unwrap();
                 let bg = spec.background() as f64;
-                for row in 0..cam.size.height {
-                    for col in 0..cam.size.width {
-                        let k = row * cam.size.width + col;
-                        let b = cam.pixel(row, col);
-                        let boxed = fvr_core::camera::box_chord(b, cam.dir, DIMS)
-                            .map_or(0.0, |(t0, t1)| bg * frame.cue.integral(t0, t1));
-                        exact64[k] = exact[k] as f64 + boxed;
-                    }
-                }
+                exact_image(
+                    &blobs,
+                    &report.camera,
+                    frame,
+                    r,
+                    bg,
+                    &mut exact,
+                    &mut exact64,
+                );
                 let e = rel_l2(img, &exact64[..n]);
                 assert!(
                     e <= EPS,
@@ -806,17 +827,8 @@ fn soak_q15_core_is_deterministic() {
             DepthCue::Exponential { extinction } => extinction,
             _ => 0.0,
         };
-        closed_form_image(&blobs, &cam, ext, &mut exact).unwrap();
         let bg = spectrum.background() as f64;
-        for row in 0..cam.size.height {
-            for col in 0..cam.size.width {
-                let k = row * cam.size.width + col;
-                let b = cam.pixel(row, col);
-                let boxed = fvr_core::camera::box_chord(b, cam.dir, DIMS)
-                    .map_or(0.0, |(t0, t1)| bg * frame.cue.integral(t0, t1));
-                exact64[k] = exact[k] as f64 + boxed;
-            }
-        }
+        exact_image(&blobs, &cam, frame, ext, bg, &mut exact, &mut exact64);
         let e = rel_l2(&as_f32[..n], &exact64[..n]);
         assert!(
             e <= Q15_BOUND,
