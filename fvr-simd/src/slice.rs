@@ -1318,8 +1318,8 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
     // Per chunk of a walk line: first every point's setup (independent iterations, no loads of
     // the spectrum), then every fast point's w^2 loads and FMAs (addresses already in L1), so
     // the out-of-order core overlaps points instead of waiting on one point's chain.
-    // Up to two fast entries per point (a window crossing kx = 0 is two); `add`: the entry
-    // adds to its point's value instead of setting it.
+    // Up to two fast entries per point (a window crossing kx = 0 or the x Nyquist is two);
+    // `add`: the entry adds to its point's value instead of setting it.
     let mut fast = [FastTaps::default(); 2 * CHUNK];
     let mut slot = [0usize; 2 * CHUNK];
     let mut mul = [Complex32::new(1.0, 0.0); 2 * CHUNK];
