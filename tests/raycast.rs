@@ -690,6 +690,93 @@ fn continuous_tolerance_is_honoured_on_full_band_content() {
     }
 }
 
+/// A spline through densities >= 0 dips below zero beside a step; the integrators clamp it
+/// there (no medium amplifies light), and the continuous form must still meet its tolerance
+/// across the clamp's corners (the halving of parts that hold a corner is what keeps
+/// `continuous_tolerance_is_honoured_on_full_band_content` under its bounds with a density),
+/// checked here against the midpoint rule at a tiny step (an
+/// independent method: eqs. 2-3 weight each slab by the transmittance at its front, an O(h)
+/// error that one Richardson step removes, leaving ~1e-7 at h = 2e-4).
+#[test]
+fn a_dipping_spline_density_is_clamped_and_integrated_across_its_corners() {
+    // The shrunk proptest case: trilinear would give 1 exactly at both pixels.
+    let (vol, gamma) = ([0.0f32; 3], [0.0f32, 0.0, 0.2620562]);
+    let rc = config(
+        &vol,
+        [3, 1, 1],
+        Interpolation::BandLimited,
+        Integration::Continuous { tolerance: 1e-8 },
+        Opacity::Density { gamma: &gamma },
+    );
+    let view = View::along([0.0, 0.0, 1.0]);
+    let cam = Camera::new(
+        &view,
+        ImageSize {
+            width: 2,
+            height: 1,
+        },
+        [3, 1, 1],
+    )
+    .unwrap();
+    let (_, beta, _) = cast_beta(&rc, &cam);
+    assert!(beta.iter().all(|b| (0.0..=1.0).contains(b)), "{beta:?}");
+
+    // A dense 2x2x2 cube in a clear 6^3 box, seen obliquely: the spline rings below zero
+    // around it, and the rays cross the ringing at every angle.
+    let dims = [6, 6, 6];
+    let inside = |i: usize| (2..4).contains(&i);
+    let gamma: Vec<f32> = (0..216)
+        .map(|i| {
+            if inside(i % 6) && inside(i / 6 % 6) && inside(i / 36) {
+                2.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let vol: Vec<f32> = (0..216).map(|i| 1.0 + 0.01 * i as f32).collect();
+    let view = View::along([0.6, 0.3, -0.74]);
+    let cam = Camera::new(
+        &view,
+        ImageSize {
+            width: 3,
+            height: 3,
+        },
+        dims,
+    )
+    .unwrap();
+    let with = |integration| {
+        let rc = config(
+            &vol,
+            dims,
+            Interpolation::BandLimited,
+            integration,
+            Opacity::Density { gamma: &gamma },
+        );
+        let (img, beta, _) = cast_beta(&rc, &cam);
+        (img, beta)
+    };
+    let (fine, beta_ref) = with(Integration::Discrete { step: 2e-4 });
+    let (coarse, _) = with(Integration::Discrete { step: 4e-4 });
+    let reference: Vec<f64> = fine
+        .iter()
+        .zip(&coarse)
+        .map(|(&f, &c)| 2.0 * f as f64 - c as f64)
+        .collect();
+    let beta_ref: Vec<f64> = beta_ref.iter().map(|&b| b as f64).collect();
+    for tol in [1e-4, 1e-6] {
+        let (got, beta) = with(Integration::Continuous { tolerance: tol });
+        let err = rel_l2(&got, &reference);
+        let beta_err = rel_l2(&beta, &beta_ref);
+        println!("tolerance {tol:e}: value {err:.2e}, transmittance {beta_err:.2e}");
+        assert!(err <= tol.max(1e-6), "tol {tol:e}: value {err:.2e}");
+        assert!(
+            beta_err <= tol.max(1e-6),
+            "tol {tol:e}: transmittance {beta_err:.2e}"
+        );
+    }
+}
+
 #[test]
 fn rows_split_across_threads_match_the_whole_image() {
     let dims = [20, 20, 20];

@@ -62,7 +62,9 @@
 //!   then has in-plane frequencies above the pixel Nyquist, which point sampling at the
 //!   pixels folds back, while the model stops at the Nyquist.
 //! - A spline-interpolated density can dip below zero next to sharp edges (the samples are
-//!   checked to be >= 0, the interpolant is not clamped); trilinear cannot.
+//!   checked to be >= 0); the integrators clamp it at zero, so the transmittance stays in
+//!   [0, 1], and the quadrature converges more slowly on the pieces where the clamp acts.
+//!   Trilinear cannot dip.
 //!
 //! Rows: [`Prepared::render_rows`] renders rows r0..r1 from shared, read-only state, so a
 //! threaded caller can split an image by rows. Nothing allocates; nothing panics on bad input.

@@ -12,7 +12,7 @@
 //!   the entry point), all numerically.
 
 use super::field::{AnyField as Field, Emission};
-use super::rules::Rules;
+use super::rules::{Rules, MAX_KINK_DEPTH, MAX_NODES};
 
 /// What absorbs along the ray.
 #[derive(Clone, Copy)]
@@ -21,6 +21,15 @@ pub enum Absorber<'a> {
     Constant(f64),
     /// gamma(x), interpolated; weights exp(-∫ from the entry point).
     Field(&'a Field<'a>),
+}
+
+/// The density at `p`, clamped at zero. A spline through samples >= 0 can still dip below
+/// zero next to a sharp edge; a negative density would amplify the light behind it
+/// (transmittance above 1), which no medium does. Where the clamp acts, the piece is no
+/// longer a polynomial and the Gauss rule converges algebraically there, not exponentially.
+#[inline(always)]
+fn absorption(gamma: f64) -> f64 {
+    gamma.max(0.0)
 }
 
 /// The geometry of one ray restricted to the box.
@@ -127,26 +136,14 @@ pub fn continuous(
                         out.evaluations += m as u64;
                     }
                     Some(gamma) => {
-                        let mut gam = [0.0f64; super::rules::MAX_NODES];
-                        let mut em = [0.0f64; super::rules::MAX_NODES];
-                        for i in 0..m {
-                            let p = chord.at(start + half * (nodes[i] + 1.0));
-                            em[i] = emission.value(p) + background;
-                            gam[i] = gamma.value(p);
-                        }
-                        out.evaluations += 2 * m as u64;
-                        let mut through = 0.0;
-                        for i in 0..m {
-                            let row = rules.integration_row(m, i);
-                            let mut inner = 0.0;
-                            for j in 0..m {
-                                inner += row[j] * gam[j];
-                            }
-                            let trans = libm::exp(-(tau + half * inner));
-                            acc += half * weights[i] * em[i] * trans;
-                            through += weights[i] * gam[i];
-                        }
-                        tau += half * through;
+                        let along = Along {
+                            chord,
+                            emission,
+                            gamma,
+                            background,
+                            rules,
+                        };
+                        along.part(start, hp, m, &mut acc, &mut tau, &mut out.evaluations);
                     }
                 }
             }
@@ -161,6 +158,65 @@ pub fn continuous(
         a = e;
     }
     finish(out, acc, tau, absorber, background, t0, t1)
+}
+
+/// What one part of a chord through a density needs.
+struct Along<'a, 'b> {
+    chord: &'b Chord,
+    emission: &'b Emission<'a>,
+    gamma: &'b Field<'a>,
+    background: f64,
+    rules: &'b Rules,
+}
+
+impl Along<'_, '_> {
+    /// The part `[start, start + len]` with the m-point rule: adds its composited emission
+    /// `∫ (g + c) exp(-tau(t))` to `acc` and its optical depth to `tau`. The rule is exact to
+    /// the tolerance only where the clamped density is smooth, so a part whose density
+    /// changes sign (the clamp's corner is inside) is halved, front half first
+    /// (tau accumulates front to back), at most `rules.kink_depth()` times.
+    fn part(&self, start: f64, len: f64, m: usize, acc: &mut f64, tau: &mut f64, evals: &mut u64) {
+        let (nodes, weights) = (self.rules.nodes(m), self.rules.weights(m));
+        // Depth-first, one pending back half per level: kink_depth + 1 entries at most.
+        let mut pending = [(0.0f64, 0.0f64, 0usize); MAX_KINK_DEPTH + 1];
+        pending[0] = (start, len, 0);
+        let mut count = 1;
+        while count > 0 {
+            count -= 1;
+            let (a, h, depth) = pending[count];
+            let half = 0.5 * h;
+            let mut gam = [0.0f64; MAX_NODES];
+            let mut em = [0.0f64; MAX_NODES];
+            for i in 0..m {
+                let p = self.chord.at(a + half * (nodes[i] + 1.0));
+                em[i] = self.emission.value(p) + self.background;
+                gam[i] = self.gamma.value(p);
+            }
+            *evals += 2 * m as u64;
+            let corner = self.rules.changes_sign(m, &gam);
+            if corner && depth < self.rules.kink_depth() && count + 2 <= pending.len() {
+                pending[count] = (a + half, half, depth + 1);
+                pending[count + 1] = (a, half, depth + 1);
+                count += 2;
+                continue;
+            }
+            for g in &mut gam[..m] {
+                *g = absorption(*g);
+            }
+            let mut through = 0.0;
+            for i in 0..m {
+                let row = self.rules.integration_row(m, i);
+                let mut inner = 0.0;
+                for j in 0..m {
+                    inner += row[j] * gam[j];
+                }
+                let trans = libm::exp(-(*tau + half * inner));
+                *acc += half * weights[i] * em[i] * trans;
+                through += weights[i] * gam[i];
+            }
+            *tau += half * through;
+        }
+    }
 }
 
 /// The discrete form (eqs. 2-3): `n = ceil(L / step)` samples at the midpoints of equal
@@ -195,7 +251,7 @@ pub fn discrete(
             for k in 0..n {
                 let x = chord.at(t0 + (k as f64 + 0.5) * dt);
                 let g = emission.value(x) + background;
-                let gk = gamma.value(x) * dt;
+                let gk = absorption(gamma.value(x)) * dt;
                 p += g * dt * beta_in;
                 beta_in *= libm::exp(-gk);
                 tau += gk;

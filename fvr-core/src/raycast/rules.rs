@@ -28,6 +28,11 @@ pub struct Rules {
     integ: [[[f64; MAX_NODES]; MAX_NODES]; MAX_NODES],
     /// Smallest m allowed (2 for trilinear: it makes the R = 0 cubic pieces exact).
     min_nodes: usize,
+    /// Halvings of a part that holds a clamped density's corner.
+    kink_depth: usize,
+    /// Per m: the m-node interpolant's Lagrange weights at the ends and between the nodes
+    /// (m + 1 points), where a density can change sign unseen by the nodes themselves.
+    between: [[[f64; MAX_NODES]; MAX_NODES + 1]; MAX_NODES],
 }
 
 /// The remainder bound e(m, x), in logs to avoid overflow.
@@ -52,7 +57,9 @@ impl Rules {
             weights: [[0.0; MAX_NODES]; MAX_NODES],
             reach: [0.0; MAX_NODES],
             integ: [[[0.0; MAX_NODES]; MAX_NODES]; MAX_NODES],
+            between: [[[0.0; MAX_NODES]; MAX_NODES + 1]; MAX_NODES],
             min_nodes: min_nodes.clamp(1, MAX_NODES),
+            kink_depth: kink_depth(tolerance),
         };
         let target = libm::log(tolerance);
         for m in 1..=MAX_NODES {
@@ -79,6 +86,16 @@ impl Rules {
                         r.integ[m - 1][i][j] = half * s;
                     }
                 }
+                for k in 0..=m {
+                    let p = match k {
+                        0 => -1.0,
+                        k if k == m => 1.0,
+                        k => 0.5 * (x[k - 1] + x[k]),
+                    };
+                    for j in 0..m {
+                        r.between[m - 1][k][j] = lagrange(&x[..m], j, p);
+                    }
+                }
             }
         }
         r
@@ -103,6 +120,29 @@ impl Rules {
         (pieces, m)
     }
 
+    /// How many times a sub-interval that holds a kink of the integrand is halved (see
+    /// [`kink_depth`]).
+    #[inline]
+    pub fn kink_depth(&self) -> usize {
+        self.kink_depth
+    }
+
+    /// Whether the m-node interpolant of `values` changes sign over [-1, 1], judged at the
+    /// nodes, the ends and the midpoints between nodes.
+    pub fn changes_sign(&self, m: usize, values: &[f64]) -> bool {
+        let (mut below, mut above) = (false, false);
+        for &v in &values[..m] {
+            below |= v < 0.0;
+            above |= v > 0.0;
+        }
+        for row in &self.between[m - 1][..=m] {
+            let v: f64 = row[..m].iter().zip(values).map(|(l, v)| l * v).sum();
+            below |= v < 0.0;
+            above |= v > 0.0;
+        }
+        below && above
+    }
+
     /// Nodes of the m-point rule on [-1, 1].
     #[inline]
     pub fn nodes(&self, m: usize) -> &[f64] {
@@ -119,6 +159,26 @@ impl Rules {
     #[inline]
     pub fn integration_row(&self, m: usize, i: usize) -> &[f64] {
         &self.integ[m - 1][i][..m]
+    }
+}
+
+/// Deepest bisection of a sub-interval that holds a kink (a clamped density's zero): 16 levels
+/// at most, so a kink ends in a part of length h / 2^depth <= 1/65536 voxel.
+pub const MAX_KINK_DEPTH: usize = 16;
+
+/// Halvings that bring a kink's error under `tolerance`. A Gauss rule on a part of length h
+/// across a slope break s errs by about s h^2 (the rule cannot follow the corner), and the
+/// parts before the one holding the kink are smooth and exact to the tolerance; so h =
+/// 2^-depth voxel with 4^-depth <= tolerance / 10 suffices.
+fn kink_depth(tolerance: f64) -> usize {
+    let t = if tolerance > 0.0 { tolerance } else { 1e-300 };
+    let d = libm::ceil(libm::log(10.0 / t) / libm::log(4.0));
+    if d.is_nan() || d < 1.0 {
+        1
+    } else if d > MAX_KINK_DEPTH as f64 {
+        MAX_KINK_DEPTH
+    } else {
+        d as usize
     }
 }
 
