@@ -361,6 +361,21 @@ fn strong_attenuation_is_refused_not_garbled() {
     let (img, rep) = be.render(&f).unwrap();
     assert!(img.iter().all(|v| v.is_finite()));
     assert!(rep.estimate > 1e-4, "estimate {:.3e}", rep.estimate);
+    // Best effort stops where the bound does: at R.N = 178 the cued roundoff estimate
+    // (exp(R N / 2) times the f32 floor) is infinite, and no plan is one (found by the
+    // no-panic property test).
+    let req = PlanRequest {
+        sigma: 1.25,
+        best_effort: true,
+        max_extinction: 0.0867,
+        ..PlanRequest::tolerance(1e-5)
+    };
+    match Plan::new([1, 1, 2048], &req) {
+        Err(e @ Error::ToleranceUnreachable { best, .. }) if best.is_infinite() => {
+            assert!(e.to_string().contains("not even by best effort"), "{e}");
+        }
+        other => panic!("expected an unbounded-estimate error, got {other:?}"),
+    }
 }
 
 #[test]

@@ -150,6 +150,10 @@ impl fmt::Display for Error {
                 f,
                 "oversampling factor {s} is invalid: it must be 1 (classic kernels only) or in [1.25, 4]"
             ),
+            Error::ToleranceUnreachable { requested, best } if !best.is_finite() => write!(
+                f,
+                "tolerance {requested:.1e} cannot be reached in f32 with this configuration, not even by best effort: the error bound is unbounded (the extinction's dynamic range exceeds f32's)"
+            ),
             Error::ToleranceUnreachable { requested, best } => write!(
                 f,
                 "tolerance {requested:.1e} cannot be reached in f32 with this configuration (best estimate {best:.1e}); ask for best effort to accept that"

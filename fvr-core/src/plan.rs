@@ -436,7 +436,8 @@ impl Plan {
             };
         }
         let total = plan.estimate.total();
-        if total > eps && !request.best_effort {
+        // Best effort accepts a large error, never an unbounded one (exp(R N / 2) past f32).
+        if (total > eps && !request.best_effort) || !total.is_finite() {
             return Err(Error::ToleranceUnreachable {
                 requested: eps,
                 best: total,
@@ -597,9 +598,11 @@ impl Plan {
     }
 
     /// `Err(ToleranceUnreachable)` when a view's `estimate` misses the tolerance and the plan
-    /// was not made with `best_effort`: the rule every renderer applies to a view it judges.
+    /// was not made with `best_effort`, or is unbounded (NaN or infinite, whatever the plan):
+    /// the rule every renderer applies to a view it judges.
     pub fn check_estimate(&self, estimate: f64) -> Result<(), Error> {
-        if estimate > self.tolerance && !self.best_effort {
+        let unbounded = !estimate.is_finite();
+        if (estimate > self.tolerance && !self.best_effort) || unbounded {
             return Err(Error::ToleranceUnreachable {
                 requested: self.tolerance,
                 best: estimate,
