@@ -149,7 +149,14 @@ fn main() {
                 let su = a as f64 / lu as f64;
                 let kf = [0, 1, 2].map(|d| su * cam.right[d] + sv * cam.up[d]);
                 total += 1;
-                if setup.fast_entries::<f32x16, 5>(data, kf, &mut pair) == 0 {
+                let entries = match setup.width() {
+                    5 => setup.fast_entries::<f32x16, 5>(data, kf, &mut pair),
+                    6 => setup.fast_entries::<f32x16, 6>(data, kf, &mut pair),
+                    7 => setup.fast_entries::<f32x16, 7>(data, kf, &mut pair),
+                    8 => setup.fast_entries::<f32x16, 8>(data, kf, &mut pair),
+                    _ => 0,
+                };
+                if entries == 0 {
                     general += 1;
                 }
             }

@@ -604,7 +604,8 @@ impl FastTaps {
     /// by the walk right after the point's setup, while the rest of the chunk is set up: the
     /// misses of the whole chunk are then in flight together (a prefetch retires without
     /// waiting for its line), where the loads alone would wait on them a few points at a time.
-    /// A view's slice touches 1.5-5 MB of the spectrum, nearly all of it not in cache.
+    /// A view's slice touches 1.5-5 MB of the spectrum, nearly all of it not in cache. Only
+    /// kernels up to [`PREFETCH_MAX_WIDTH`] wide do this (wider, it costs more than it hides).
     #[inline(always)]
     pub(crate) fn prefetch<const N: usize>(&self, data: &[f32]) {
         for iz in 0..N {
@@ -1211,6 +1212,17 @@ pub(crate) fn point_frequency(camera: &fvr_core::Camera, su: f64, sv: f64) -> [f
     ]
 }
 
+/// The widest kernel whose fast points prefetch their tap rows ([`FastTaps::prefetch`]).
+/// Measured with `fvr bench --phantom blobs:128 --views 64` (median ms per view, binaries
+/// alternated 3-4 times): without the prefetch at w8 (`--tolerance 1e-6`) 2.45-2.91 ms against
+/// 2.79-3.49 with it on 2 threads, 4.73-4.91 against 5.02-5.11 on one; at w7 (1e-5) it still
+/// pays on one thread (3.44-3.52 with, 3.93-3.99 without; even on two) and at w5 clearly
+/// (the views example, 2 threads: 1.22-1.54 with, 1.60-1.77 without). At w8 the `2 w^2 = 128`
+/// prefetches of a point, twice its loads and nearly all for lines the previous point already
+/// brought into L1, compete with the loads for the load ports; prefetching only the rows a
+/// point adds recovered part of it at w8 and lost at w5, so the rule is by width.
+const PREFETCH_MAX_WIDTH: usize = 7;
+
 /// Points per chunk of a row: all setups of a chunk first, then all its loads.
 pub(crate) const CHUNK: usize = 32;
 
@@ -1338,7 +1350,9 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
             };
             if entries > 0 {
                 for i in n..n + entries {
-                    fast[i].prefetch::<N>(first);
+                    if N <= PREFETCH_MAX_WIDTH {
+                        fast[i].prefetch::<N>(first);
+                    }
                     slot[i] = p.at;
                     mul[i] = m;
                     add[i] = i > n;
