@@ -346,6 +346,11 @@ impl JetAxis {
         self.len
     }
 
+    /// The table of coefficient `m` (`m < len`; past it, a table of zero weights).
+    pub fn table(&self, m: usize) -> &ComplexTable {
+        &self.tables[m.min(JET_LEN - 1)]
+    }
+
     /// Never: an axis carries at least coefficient 0.
     pub fn is_empty(&self) -> bool {
         false

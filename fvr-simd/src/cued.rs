@@ -28,7 +28,7 @@
 use crate::simd::Vector;
 use crate::slice::{
     evaluate, fold_x, point_frequency, point_multiplier, walk_along_up, walk_block, window_taps,
-    BlockOut, Part, PointFix, PointTaps, Weight, CHUNK,
+    BlockOut, Part, PointFix, PointTaps, TapWeight, Weight, CHUNK,
 };
 use fvr_core::kernel::table::MAX_WIDTH;
 use fvr_core::slice::AxisKernel;
@@ -53,27 +53,27 @@ pub struct TableSetup<'t, A: AxisKernel<Offset = f32>> {
 /// any spectrum of at least `len` floats (only [`TableSetup::fast_setup`] makes one).
 #[derive(Clone, Copy, Debug)]
 pub struct TableTaps<W> {
-    base: usize,
-    len: usize,
-    yo: [i32; MAX_WIDTH],
-    zo: [i32; MAX_WIDTH],
-    yw: [W; MAX_WIDTH],
-    zw: [W; MAX_WIDTH],
-    wx: [W; MAX_WIDTH],
-    flip: bool,
-    sign: f32,
+    pub(crate) base: usize,
+    pub(crate) len: usize,
+    pub(crate) yo: [i32; MAX_WIDTH],
+    pub(crate) zo: [i32; MAX_WIDTH],
+    pub(crate) yw: [W; MAX_WIDTH],
+    pub(crate) zw: [W; MAX_WIDTH],
+    pub(crate) wx: [W; MAX_WIDTH],
+    pub(crate) flip: bool,
+    pub(crate) sign: f32,
 }
 
-impl<W: Weight> Default for TableTaps<W> {
+impl<W: TapWeight> Default for TableTaps<W> {
     fn default() -> Self {
         TableTaps {
             base: 0,
             len: 0,
             yo: [0; MAX_WIDTH],
             zo: [0; MAX_WIDTH],
-            yw: [W::default(); MAX_WIDTH],
-            zw: [W::default(); MAX_WIDTH],
-            wx: [W::default(); MAX_WIDTH],
+            yw: [W::zero(); MAX_WIDTH],
+            zw: [W::zero(); MAX_WIDTH],
+            wx: [W::zero(); MAX_WIDTH],
             flip: false,
             sign: 1.0,
         }
@@ -92,7 +92,7 @@ pub fn x_layout(wx: usize) -> (usize, usize) {
 
 impl<'t, A: AxisKernel<Offset = f32>> TableSetup<'t, A>
 where
-    A::W: Weight,
+    A::W: TapWeight,
 {
     /// Constants for `spectrum` with the per-axis kernels `axes` (x, y, z).
     pub fn new(spectrum: &Spectrum, axes: [&'t A; 3]) -> Self {
@@ -199,7 +199,12 @@ where
         out.sign = sign;
         true
     }
+}
 
+impl<'t, A: AxisKernel<Offset = f32>> TableSetup<'t, A>
+where
+    A::W: Weight,
+{
     /// y or z taps for frequencies `mirror * (start + t)`: storage offsets and signed weights
     /// (conjugated for the mirrored part).
     fn axis(
@@ -282,7 +287,7 @@ where
 
 /// Negates the weights of the taps whose bit is set in `mask`.
 #[inline(never)]
-fn flip_signs<W: Weight>(w: &mut [W; MAX_WIDTH], mask: u32) {
+fn flip_signs<W: TapWeight>(w: &mut [W; MAX_WIDTH], mask: u32) {
     for (t, x) in w.iter_mut().enumerate() {
         if mask >> t & 1 != 0 {
             *x = x.signed(-1.0);

@@ -32,6 +32,7 @@
 #![warn(missing_docs)]
 
 pub mod cued;
+pub mod jets;
 pub mod lsq;
 pub mod prepare;
 pub mod raycast;

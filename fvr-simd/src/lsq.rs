@@ -21,7 +21,7 @@
 
 use fvr_core::kernel::deapod::Deapodization;
 use fvr_core::kernel::table::{MAX_DEGREE, MAX_WIDTH};
-use fvr_core::kernel::view::TapValues;
+use fvr_core::kernel::view::{ComplexTable, TapValues};
 use fvr_core::slice::AxisKernel;
 use fvr_core::Error;
 use num_complex::{Complex32, Complex64};
@@ -44,6 +44,22 @@ pub struct CueTable {
 }
 
 impl CueTable {
+    /// fvr-core's table with the same coefficients.
+    pub fn to_complex(&self) -> ComplexTable {
+        ComplexTable::from_coefficients(self.width, self.degree, self.coeffs)
+    }
+
+    /// The table with `t`'s coefficients.
+    pub fn from_complex(t: &ComplexTable) -> CueTable {
+        let mut coeffs = [[Complex32::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
+        for (p, row) in coeffs.iter_mut().enumerate().take(t.degree() + 1) {
+            for (i, c) in row.iter_mut().enumerate().take(t.width()) {
+                *c = t.coefficient(p, i);
+            }
+        }
+        CueTable::from_coeffs(t.width(), t.degree(), coeffs)
+    }
+
     fn from_coeffs(
         width: usize,
         degree: usize,
@@ -280,10 +296,31 @@ impl LsAxis {
         if !a.is_finite() {
             return Err(Error::InvalidCue);
         }
+        Ok(self.table_for(&|x| libm::exp(-a * x), start, fit))
+    }
+
+    /// The table for the jet coefficient `(kappa x)^m / m!` of the linear and Taylor cues'
+    /// depth weight `exp(kappa x)` (fvr-core's `AxisSystem::jet_table`).
+    pub fn jet_table(
+        &self,
+        kappa: f64,
+        m: usize,
+        start: usize,
+        fit: f64,
+    ) -> Result<CueTable, Error> {
+        if !kappa.is_finite() {
+            return Err(Error::InvalidCue);
+        }
+        let fact: f64 = (1..=m).map(|k| k as f64).product();
+        Ok(self.table_for(&|x| libm::pow(kappa * x, m as f64) / fact, start, fit))
+    }
+
+    /// The table for any real target `T(x)`, degree from `start` by fvr-core's rule.
+    fn table_for(&self, target: &dyn Fn(f64) -> f64, start: usize, fit: f64) -> CueTable {
         let len = self.x.len();
         let mut h = [0.0f64; MAX_POSITIONS];
         for i in 0..len {
-            h[i] = self.c[i] * libm::exp(-a * self.x[i]);
+            h[i] = self.c[i] * target(self.x[i]);
         }
         let h = &h[..len];
         let w = self.width;
@@ -317,7 +354,7 @@ impl LsAxis {
                         coeffs[p][t] = Complex32::new(mono[t][p].re as f32, mono[t][p].im as f32);
                     }
                 }
-                return Ok(CueTable::from_coeffs(w, degree, coeffs));
+                return CueTable::from_coeffs(w, degree, coeffs);
             }
             degree = (degree + 2).min(MAX_DEGREE);
         }
@@ -356,6 +393,28 @@ impl LsAxis {
         }
         out
     }
+}
+
+/// The view-independent system of axis `d` for kernel width `width` from `cache`, built and
+/// kept there on first use (the renderer's cache, shared by every cue that solves per view).
+pub fn cached<'c>(
+    cache: &'c mut Vec<LsAxis>,
+    plan: &fvr_core::Plan,
+    width: usize,
+    d: usize,
+) -> Result<&'c LsAxis, Error> {
+    let (n, m) = (plan.dims()[d], plan.grid()[d]);
+    let i = match cache
+        .iter()
+        .position(|s| s.width() == width && s.samples() == n && s.grid() == m)
+    {
+        Some(i) => i,
+        None => {
+            cache.push(LsAxis::new(width, n, m, plan.deapodization())?);
+            cache.len() - 1
+        }
+    };
+    Ok(&cache[i])
 }
 
 /// Chebyshev coefficients `c[0..=degree]` as monomial coefficients (fvr-core's recurrence).

@@ -20,17 +20,20 @@
 //! Per-view kernels ([`Renderer::render_frame`]): a plain view uses the plan's real tables on
 //! the width-specialised fast path ([`crate::slice`]); the exponential cue and the paper's
 //! widened filter use their complex per-axis tables on the table fast path ([`crate::cued`]);
-//! the linear and Taylor cues (jet-valued weights, baselines) take the general path: the same
-//! two threads and blocks, each point by fvr-core's scalar `Interpolator::at`.
+//! the linear and Taylor cues (jet-valued weights) the same table setup with the jet sums of
+//! [`crate::jets`], their few declined points by fvr-core's scalar `Interpolator::at`.
 //!
 //! The blocks, scratch and line buffers live in the [`Renderer`] and only grow; FFT plans are
 //! cached per length. A view allocates no buffer beyond its per-view kernel tables (one box).
 
-use crate::cued::{fill_block_tables, x_layout, TableSetup};
+use crate::cued::{fill_block_tables, x_layout, TableSetup, TableTaps};
+use crate::jets::{jet_finish, JetCue, JetTables};
 use crate::lsq::{CueTable, LsAxis};
 use crate::prepare::SpectrumBuf;
 use crate::rfft::RealLine;
+use crate::simd::Vector;
 use crate::slice::{fill_block, BlockOut, Setup, Shading};
+use crate::slice::{point_frequency, walk_along_up, walk_block, CHUNK};
 use crate::team::Team;
 use crate::vfft::{row_vectors, Direction, VPlan};
 use fvr_core::camera::box_chord;
@@ -38,7 +41,9 @@ use fvr_core::error::Buffer;
 use fvr_core::kernel::view::{ComplexTable, TapValues};
 use fvr_core::plan::Weights;
 use fvr_core::render::view_estimate;
-use fvr_core::slice::{row_frequency, AxisKernel, JetAxis, JetInterpolator, JetWeight};
+use fvr_core::slice::{
+    jet_size, row_frequency, AxisKernel, Jet, JetInterpolator, JetWeight, JET_LEN,
+};
 use fvr_core::{Camera, DepthCue, Error, Frame, FrameReport, ImageSize, Light, Spectrum, View};
 use num_complex::Complex32;
 use rustfft::FftPlanner;
@@ -146,8 +151,8 @@ enum Kernels {
     Tables(Box<[ComplexTable; 3]>),
     /// The exponential cue's least-squares tables, built by [`crate::lsq`].
     Cue(Box<[CueTable; 3]>),
-    /// Jet tables (linear and Taylor cues), general path.
-    Jets(Box<[JetAxis; 3]>, JetMix),
+    /// Jet tables (linear and Taylor cues): the table setup with jet sums.
+    Jets(Box<[JetTables; 3]>, JetMix),
 }
 
 /// Everything one view renders with: kernels, shading, box-term weight.
@@ -606,18 +611,8 @@ fn build_job(
                 let widths = plan.exponential_widths(r, dir)?;
                 let mut tables = Vec::with_capacity(3);
                 for d in 0..3 {
-                    let (n, m) = (plan.dims()[d], plan.grid()[d]);
-                    let i = match cache
-                        .iter()
-                        .position(|s| s.width() == widths[d] && s.samples() == n && s.grid() == m)
-                    {
-                        Some(i) => i,
-                        None => {
-                            cache.push(LsAxis::new(widths[d], n, m, plan.deapodization())?);
-                            cache.len() - 1
-                        }
-                    };
-                    tables.push(cache[i].table(r * dir[d], plan.table().degree(), fit_target)?);
+                    let sys = crate::lsq::cached(cache, plan, widths[d], d)?;
+                    tables.push(sys.table(r * dir[d], plan.table().degree(), fit_target)?);
                 }
                 kernel_width = widths.iter().copied().max().unwrap_or(kernel_width);
                 let axes = [tables[0], tables[1], tables[2]];
@@ -641,7 +636,7 @@ fn build_job(
         }
         DepthCue::Linear { average, slope } => (
             Kernels::Jets(
-                Box::new(plan.jet_axes(dir, 1.0, 2)?),
+                Box::new(JetTables::for_view(plan, cache, dir, 1.0, 2)?),
                 JetMix::Linear { average, slope },
             ),
             None,
@@ -652,7 +647,7 @@ fn build_job(
             order,
         } => (
             Kernels::Jets(
-                Box::new(plan.jet_axes(dir, -r, order + 1)?),
+                Box::new(JetTables::for_view(plan, cache, dir, -r, order + 1)?),
                 JetMix::Taylor { r, order },
             ),
             None,
@@ -792,23 +787,83 @@ impl ViewCtx<'_, '_> {
         }
     }
 
-    /// The general path: every point by fvr-core's scalar interpolation with jet weights.
-    fn fill_jets(&self, axes: &[JetAxis; 3], mix: JetMix, o: BlockOut) {
-        let lv = self.camera.lv;
+    /// The linear and Taylor cues: the jets of fast points by [`crate::jets`] (SIMD), the
+    /// others by fvr-core's scalar jet interpolation; then the cue's mix and the shading.
+    fn fill_jets(&self, axes: &[JetTables; 3], mix: JetMix, o: BlockOut) {
+        let len = axes.iter().map(|a| a.axis.len()).min().unwrap_or(1);
+        match jet_size(len) {
+            2 => self.fill_jets_sized::<2>(axes, len, mix, o),
+            3 => self.fill_jets_sized::<3>(axes, len, mix, o),
+            5 => self.fill_jets_sized::<5>(axes, len, mix, o),
+            _ => self.fill_jets_sized::<JET_LEN>(axes, len, mix, o),
+        }
+    }
+
+    /// [`ViewCtx::fill_jets`] for jets of the compiled size `L`.
+    fn fill_jets_sized<const L: usize>(
+        &self,
+        axes: &[JetTables; 3],
+        len: usize,
+        mix: JetMix,
+        o: BlockOut,
+    ) {
+        let views = [
+            JetCue::<L>(&axes[0]),
+            JetCue::<L>(&axes[1]),
+            JetCue::<L>(&axes[2]),
+        ];
+        let setup = TableSetup::new(&self.spectra[0], [&views[0], &views[1], &views[2]]);
+        match x_layout(setup.widths()[0]) {
+            (8, 1) => self.jet_points::<f32x8, L, 1>(&setup, axes, len, mix, o),
+            (16, 1) => self.jet_points::<f32x16, L, 1>(&setup, axes, len, mix, o),
+            (8, _) => self.jet_points::<f32x8, L, 3>(&setup, axes, len, mix, o),
+            _ => self.jet_points::<f32x16, L, 2>(&setup, axes, len, mix, o),
+        }
+    }
+
+    /// Every point of block `o` for the jet cues, rows of `NV` vectors `V`.
+    fn jet_points<V: Vector, const L: usize, const NV: usize>(
+        &self,
+        setup: &TableSetup<JetCue<L>>,
+        axes: &[JetTables; 3],
+        len: usize,
+        mix: JetMix,
+        o: BlockOut,
+    ) {
         let interps: Vec<JetInterpolator> = self
             .spectra
             .iter()
-            .map(|s| JetInterpolator::new(s, [&axes[0], &axes[1], &axes[2]]))
+            .map(|s| JetInterpolator::new(s, [&axes[0].axis, &axes[1].axis, &axes[2].axis]))
             .collect();
+        let Some(&first) = self.datas.first() else {
+            return;
+        };
         let light = self.job.jet_light;
-        let dir = self.camera.dir;
-        for ib in 0..=lv {
-            let fb = row_frequency(ib, lv);
-            for a in o.cols.clone() {
-                let k = self.camera.frequency(a as i64, fb);
-                let p = o.pu[a] * o.pv[ib];
+        let camera = self.camera;
+        let dir = camera.dir;
+        let widths = setup.widths();
+        let inv_lu = 1.0 / camera.lu as f64;
+        let mut taps = TableTaps::<Jet<L>>::default();
+        let BlockOut {
+            cols,
+            out,
+            stride,
+            chan,
+            pu,
+            pv,
+            ..
+        } = o;
+        walk_block(camera, walk_along_up(camera), cols, stride, CHUNK, |pts| {
+            for p in pts {
+                let k = point_frequency(camera, p.a as f64 * inv_lu, p.sv);
+                let fast = setup.fast_setup(first, k, V::FLOATS * NV, &mut taps);
                 for (c, interp) in interps.iter().enumerate() {
-                    let (f, fd) = mix.combine(&interp.at(k));
+                    let jet = if fast {
+                        jet_finish::<V, L, NV>(self.datas[c], widths, &taps).widen(len)
+                    } else {
+                        interp.at(k)
+                    };
+                    let (f, fd) = mix.combine(&jet);
                     let v = match light {
                         None => f,
                         Some((l, unit)) => {
@@ -819,10 +874,10 @@ impl ViewCtx<'_, '_> {
                             f * l.ambient as f32 + (f * grad - fd * vl as f32) * l.diffuse as f32
                         }
                     };
-                    o.out[c * o.chan + ib * o.stride + (a - o.cols.start)] = v * p;
+                    out[c * chan + p.at] = v * (pu[p.a] * pv[p.ib]);
                 }
             }
-        }
+        });
     }
 
     /// Phase 2 for image rows `t * per ..` of every channel: gather, complex-to-real row,

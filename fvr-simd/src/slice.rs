@@ -31,15 +31,24 @@ use wide::{f32x8, i32x8};
 /// Lanes of x weights: up to 16 taps = 4 vectors of 4 complex lanes.
 pub const MAX_VECTORS: usize = MAX_WIDTH / 4;
 
-/// A per-axis tap weight: real now, complex for depth cueing. The vector methods are generic
-/// over the [`Vector`] width, so the same accumulation runs on `f32x8` and `f32x16`.
-pub trait Weight: Copy + Default + Send + Sync + 'static {
-    /// `acc + row * w`, every complex lane of `row` times the weight.
-    fn fma<V: Vector>(acc: V, row: V, w: Self) -> V;
+/// What a point's setup does to a tap weight: the period sign and the conjugation of a
+/// mirrored tap. Every weight type has it: real, complex, and the jets of the linear and
+/// Taylor cues (which the vector sums of [`Weight`] do not take; see [`crate::jets`]).
+pub trait TapWeight: Copy + Send + Sync + 'static {
+    /// The zero weight.
+    fn zero() -> Self;
     /// The weight times a period sign (+-1).
     fn signed(self, s: f32) -> Self;
     /// The complex conjugate (identity for real weights).
     fn conj(self) -> Self;
+}
+
+/// A per-axis tap weight the vector sums take: real, or complex for depth cueing. The vector
+/// methods are generic over the [`Vector`] width, so the same accumulation runs on `f32x8`
+/// and `f32x16`.
+pub trait Weight: TapWeight + Default {
+    /// `acc + row * w`, every complex lane of `row` times the weight.
+    fn fma<V: Vector>(acc: V, row: V, w: Self) -> V;
     /// `a + b`.
     fn add(self, b: Self) -> Self;
     /// `z * w`.
@@ -57,10 +66,10 @@ pub trait Weight: Copy + Default + Send + Sync + 'static {
     fn dot_lanes<V: Vector, const NV: usize>(acc: &[V; NV], w: &[Self; MAX_WIDTH]) -> Complex32;
 }
 
-impl Weight for f32 {
+impl TapWeight for f32 {
     #[inline(always)]
-    fn fma<V: Vector>(acc: V, row: V, w: f32) -> V {
-        row.mul_add(V::splat(w), acc)
+    fn zero() -> f32 {
+        0.0
     }
     #[inline(always)]
     fn signed(self, s: f32) -> f32 {
@@ -69,6 +78,13 @@ impl Weight for f32 {
     #[inline(always)]
     fn conj(self) -> f32 {
         self
+    }
+}
+
+impl Weight for f32 {
+    #[inline(always)]
+    fn fma<V: Vector>(acc: V, row: V, w: f32) -> V {
+        row.mul_add(V::splat(w), acc)
     }
     #[inline(always)]
     fn add(self, b: f32) -> f32 {
@@ -123,12 +139,10 @@ fn dup_real(w: &[f32; MAX_WIDTH], b: usize) -> f32x8 {
     f32x8::new([g(0), g(0), g(1), g(1), g(2), g(2), g(3), g(3)])
 }
 
-impl Weight for Complex32 {
+impl TapWeight for Complex32 {
     #[inline(always)]
-    fn fma<V: Vector>(acc: V, row: V, w: Complex32) -> V {
-        // row * w = row * re + swap(row) * [-im, im, ...]
-        row.swap_pairs()
-            .mul_add(V::alternate(w.im), row.mul_add(V::splat(w.re), acc))
+    fn zero() -> Complex32 {
+        Complex32::new(0.0, 0.0)
     }
     #[inline(always)]
     fn signed(self, s: f32) -> Complex32 {
@@ -137,6 +151,15 @@ impl Weight for Complex32 {
     #[inline(always)]
     fn conj(self) -> Complex32 {
         Complex32::conj(&self)
+    }
+}
+
+impl Weight for Complex32 {
+    #[inline(always)]
+    fn fma<V: Vector>(acc: V, row: V, w: Complex32) -> V {
+        // row * w = row * re + swap(row) * [-im, im, ...]
+        row.swap_pairs()
+            .mul_add(V::alternate(w.im), row.mul_add(V::splat(w.re), acc))
     }
     #[inline(always)]
     fn add(self, b: Complex32) -> Complex32 {

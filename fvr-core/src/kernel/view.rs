@@ -205,6 +205,27 @@ impl ComplexTable {
         }
     }
 
+    /// A table from its monomial coefficients: `coeffs[p][t]` multiplies `v^p` (`v = 2u - 1`)
+    /// for tap t; width and degree are clamped to the table's limits (a backend that builds
+    /// the same tables its own way hands them back as fvr-core's with this).
+    pub fn from_coefficients(
+        width: usize,
+        degree: usize,
+        coeffs: [[Complex32; MAX_WIDTH]; MAX_DEGREE + 1],
+    ) -> ComplexTable {
+        let width = width.min(MAX_WIDTH);
+        let degree = degree.min(MAX_DEGREE);
+        let mut c = [[ZERO; MAX_WIDTH]; MAX_DEGREE + 1];
+        for p in 0..=degree {
+            c[p][..width].copy_from_slice(&coeffs[p][..width]);
+        }
+        ComplexTable {
+            width,
+            degree,
+            coeffs: c,
+        }
+    }
+
     /// Taps per axis.
     pub fn width(&self) -> usize {
         self.width
