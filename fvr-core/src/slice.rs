@@ -371,16 +371,31 @@ impl<const L: usize> AxisKernel for JetView<'_, L> {
     }
     #[inline]
     fn weights(&self, u: f32, out: &mut [Jet<L>; MAX_WIDTH]) {
-        let axis = self.0;
-        let width = axis.tables[0].width();
-        let mut w = [Complex32::new(0.0, 0.0); MAX_WIDTH];
-        for m in 0..L {
-            if m < axis.len {
-                axis.tables[m].weights(u, &mut w);
+        jet_weights(&self.0.tables, self.0.len, u, out)
+    }
+}
+
+/// Jet weights at offset `u` from one complex kernel per coefficient: coefficient m of tap t
+/// is `tables[m]`'s weight of tap t for `m < len`, zero from `len` on (the weights of
+/// [`JetView`], and of a backend's own jet tables).
+#[inline(always)]
+pub fn jet_weights<K: AxisKernel<W = Complex32, Offset = f32>, const L: usize>(
+    tables: &[K],
+    len: usize,
+    u: f32,
+    out: &mut [Jet<L>; MAX_WIDTH],
+) {
+    let width = tables.first().map_or(0, |t| t.width()).min(MAX_WIDTH);
+    let mut w = [Complex32::new(0.0, 0.0); MAX_WIDTH];
+    for m in 0..L {
+        match tables.get(m).filter(|_| m < len) {
+            Some(table) => {
+                table.weights(u, &mut w);
                 for t in 0..width {
                     out[t].0[m] = w[t];
                 }
-            } else {
+            }
+            None => {
                 for o in out[..width].iter_mut() {
                     o.0[m] = Complex32::new(0.0, 0.0);
                 }

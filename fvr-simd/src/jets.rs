@@ -24,7 +24,7 @@ use crate::simd::Vector;
 use crate::slice::{TapWeight, Weight};
 use fvr_core::kernel::table::MAX_WIDTH;
 use fvr_core::plan::Weights;
-use fvr_core::slice::{AxisKernel, Jet, JetAxis, JET_LEN};
+use fvr_core::slice::{jet_weights, AxisKernel, Jet, JetAxis, JET_LEN};
 use fvr_core::{Error, Plan};
 use num_complex::Complex32;
 
@@ -101,21 +101,7 @@ impl<const L: usize> AxisKernel for JetCue<'_, L> {
     }
     #[inline(always)]
     fn weights(&self, u: f32, out: &mut [Jet<L>; MAX_WIDTH]) {
-        let j = self.0;
-        let width = self.width();
-        let mut w = [Complex32::new(0.0, 0.0); MAX_WIDTH];
-        for m in 0..L {
-            if m < j.len {
-                j.tables[m].weights(u, &mut w);
-                for t in 0..width {
-                    out[t].0[m] = w[t];
-                }
-            } else {
-                for o in out[..width].iter_mut() {
-                    o.0[m] = Complex32::new(0.0, 0.0);
-                }
-            }
-        }
+        jet_weights(&self.0.tables, self.0.len, u, out)
     }
 }
 

@@ -311,8 +311,11 @@ impl LsAxis {
         if !kappa.is_finite() {
             return Err(Error::InvalidCue);
         }
-        let fact: f64 = (1..=m).map(|k| k as f64).product();
-        Ok(self.table_for(&|x| libm::pow(kappa * x, m as f64) / fact, start, fit))
+        Ok(self.table_for(
+            &fvr_core::kernel::least_squares::jet_target(kappa, m),
+            start,
+            fit,
+        ))
     }
 
     /// The table for any real target `T(x)`, degree from `start` by fvr-core's rule.

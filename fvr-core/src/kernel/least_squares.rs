@@ -41,6 +41,13 @@ pub struct AxisSystem {
     deapod: Deapodization,
 }
 
+/// The target of jet coefficient m of the depth weight `exp(kappa x)`: `(kappa x)^m / m!`
+/// (what the least-squares weights of the linear and Taylor cues reproduce along an axis).
+pub fn jet_target(kappa: f64, m: usize) -> impl Fn(f64) -> f64 {
+    let fact: f64 = (1..=m).map(|k| k as f64).product();
+    move |x| libm::pow(kappa * x, m as f64) / fact
+}
+
 impl AxisSystem {
     /// The system for `width` taps on an axis of `n` samples padded to `m`.
     pub fn new(
@@ -174,11 +181,7 @@ impl AxisSystem {
         if !kappa.is_finite() {
             return Err(Error::InvalidCue);
         }
-        let mut fact = 1.0;
-        for k in 1..=m {
-            fact *= k as f64;
-        }
-        Ok(self.table_for(&|x| libm::pow(kappa * x, m as f64) / fact, degree, fit))
+        Ok(self.table_for(&jet_target(kappa, m), degree, fit))
     }
 
     /// The plain weights (target 1) as a real table, with the degree chosen as for
