@@ -91,6 +91,13 @@ pub struct PlanRequest {
     pub weights: Weights,
 }
 
+/// How closely a kernel's or a per-view weight table's polynomial fit must follow the weights
+/// it tabulates, for a plan of tolerance `eps`: 2% of it, and not below 2e-8 (f32 coefficients
+/// cannot do better). Every table fit of a plan and of its views uses this one rule.
+pub fn fit_target(eps: f64) -> f64 {
+    (eps * 0.02).max(2e-8)
+}
+
 impl Default for PlanRequest {
     fn default() -> Self {
         PlanRequest {
@@ -303,7 +310,7 @@ impl Plan {
             request.weights
         };
         let candidate = |shape: KernelShape| -> Result<Plan, Error> {
-            let fit_target = (eps * 0.02).max(2e-8);
+            let fit_target = fit_target(eps);
             let (table, _) = KernelTable::fit_to(&shape, fit_target)?;
             let deapod = if shape.family.is_classic() {
                 Deapodization::none()
@@ -478,6 +485,10 @@ impl Plan {
     pub fn tolerance(&self) -> f64 {
         self.tolerance
     }
+    /// The fit of this plan's tables ([`fit_target`] of its tolerance).
+    pub fn fit_target(&self) -> f64 {
+        fit_target(self.tolerance)
+    }
     /// The strongest exponential cue the plan was chosen for.
     pub fn max_extinction(&self) -> f64 {
         self.max_extinction
@@ -490,7 +501,7 @@ impl Plan {
     /// The estimated error of one exponentially cued view along `dir` (unit) with extinction
     /// `r`: what a view beyond `max_extinction` is checked with.
     pub fn exponential_estimate(&self, r: f64, dir: [f64; 3]) -> Result<f64, Error> {
-        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let fit_target = self.fit_target();
         let mut shifted = [AxisError::default(); 3];
         let mut plain = [AxisError::default(); 3];
         for d in 0..3 {
@@ -508,7 +519,7 @@ impl Plan {
     /// with. For `r <= max_extinction` the plan's worst case is
     /// `estimate().cue_roundoff / floor`.
     pub fn exponential_amplification(&self, r: f64, dir: [f64; 3]) -> Result<f64, Error> {
-        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let fit_target = self.fit_target();
         let mut shifted = [AxisError::default(); 3];
         let mut plain = [AxisError::default(); 3];
         for d in 0..3 {
@@ -582,7 +593,7 @@ impl Plan {
         } else {
             width
         };
-        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let fit_target = self.fit_target();
         let axes = [0, 1, 2].map(|d| {
             ComplexTable::convolved(
                 &self.table,
@@ -638,7 +649,7 @@ impl Plan {
     ) -> Result<[ComplexTable; crate::slice::JET_LEN], Error> {
         let d = d.min(2);
         let len = len.clamp(1, crate::slice::JET_LEN);
-        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let fit_target = self.fit_target();
         let blank = ComplexTable::scaled(&self.table, Complex64::new(0.0, 0.0));
         let mut out = [blank; crate::slice::JET_LEN];
         match self.weights {
@@ -670,7 +681,7 @@ impl Plan {
     }
 
     fn least_squares_table(&self, d: usize, width: usize, a: f64) -> Result<ComplexTable, Error> {
-        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let fit_target = self.fit_target();
         AxisSystem::new(width, self.dims[d], self.grid[d], &self.deapod)?.complex_table(
             a,
             self.table.degree(),
@@ -745,7 +756,7 @@ impl Plan {
     /// Fills the reach table for views up to `max_extinction` and the cued estimate. Each axis
     /// gets a share of the tolerance; if the three shares combined miss it, they shrink.
     fn with_cue_widths(mut self) -> Result<Plan, Error> {
-        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let fit_target = self.fit_target();
         // Each axis may use 1/sqrt(3) of the tolerance (three axes in quadrature); if the
         // directions checked add up to more, the share shrinks.
         let mut share = 1.0 / libm::sqrt(3.0);
@@ -795,7 +806,7 @@ impl Plan {
 
     /// The widths per axis of an exponentially cued view along `dir` with extinction `r`.
     pub fn exponential_widths(&self, r: f64, dir: [f64; 3]) -> Result<[usize; 3], Error> {
-        let fit_target = (self.tolerance * 0.02).max(2e-8);
+        let fit_target = self.fit_target();
         match self.weights {
             Weights::Kernel => Ok([self.shape.width; 3]),
             Weights::LeastSquares => {

@@ -89,7 +89,7 @@ pub fn render_channels(
         None => None,
     };
     let dir = camera.dir;
-    let fit_target = (plan.tolerance() * 0.02).max(2e-8);
+    let fit_target = plan.fit_target();
     let mut estimate = view_estimate(spectra.iter().copied(), &DepthCue::None, dir, None);
     let mut kernel_width = plan.kernel().width;
     let mut job = Channels {
@@ -588,7 +588,7 @@ where
     )?;
     let floor = crate::plan::floor_of(S::PRECISION);
     let dir = camera.dir;
-    let fit_target = (plan.tolerance() * 0.02).max(2e-8);
+    let fit_target = plan.fit_target();
     // A plan made for this format already carries its floor; another plan's estimate gets it
     // added, grown by the cue's amplification (its weights cancel more than plain ones).
     let same = plan.precision() == S::PRECISION;

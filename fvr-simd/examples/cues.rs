@@ -85,7 +85,7 @@ fn main() {
         let widths = plan.exponential_widths(r, cam.dir).unwrap();
         let (mut a, mut b, mut c, mut k) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let (mut sc, mut sp) = (Vec::new(), Vec::new());
-        let fit = (plan.tolerance() * 0.02).max(2e-8);
+        let fit = plan.fit_target();
         for _ in 0..reps {
             let t = Instant::now();
             plain_r.render_frame(&plain, &mut img).unwrap();

@@ -467,7 +467,7 @@ mod tests {
                 ..PlanRequest::tolerance(eps)
             };
             let plan = Plan::new(dims, &req).unwrap();
-            let fit = (plan.tolerance() * 0.02).max(2e-8);
+            let fit = plan.fit_target();
             let dir = [0.31f64, -0.52, 0.79];
             let norm = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
             let widths = plan.exponential_widths(r, dir.map(|v| v / norm)).unwrap();

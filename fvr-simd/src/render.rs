@@ -582,7 +582,7 @@ fn build_job(
     cache: &mut Vec<LsAxis>,
 ) -> Result<(Job, FrameReport), Error> {
     let dir = camera.dir;
-    let fit_target = (plan.tolerance() * 0.02).max(2e-8);
+    let fit_target = plan.fit_target();
     let mut estimate = view_estimate(spectra, &DepthCue::None, dir, None);
     let mut kernel_width = plan.kernel().width;
     let shading = |r: f64| light.map(|(l, unit)| Shading::new(&l, unit, dir, r));

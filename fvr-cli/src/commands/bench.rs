@@ -606,7 +606,7 @@ fn core_slice_points(
         if r > plan.max_extinction() {
             return Ok(None);
         }
-        let fit = (plan.tolerance() * 0.02).max(2e-8);
+        let fit = plan.fit_target();
         let t = [0, 1, 2].map(|d| plan.exponential_table(d, r * camera.dir[d], fit));
         let t = [
             t[0].map_err(fail)?,
@@ -667,7 +667,7 @@ where
         if r > plan.max_extinction() {
             return Ok(None);
         }
-        let fit = (plan.tolerance() * 0.02).max(2e-8);
+        let fit = plan.fit_target();
         let axis = |d: usize| {
             plan.exponential_table(d, r * camera.dir[d], fit)
                 .and_then(|t| FixedAxis::<WC>::complex(&t))
