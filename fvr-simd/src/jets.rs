@@ -36,7 +36,6 @@ pub struct JetTables {
     /// fvr-core's axis.
     pub axis: JetAxis,
     tables: [CueTable; JET_LEN],
-    len: usize,
 }
 
 impl JetTables {
@@ -44,7 +43,6 @@ impl JetTables {
     pub fn new(axis: JetAxis) -> JetTables {
         JetTables {
             tables: core::array::from_fn(|m| CueTable::from_complex(axis.table(m))),
-            len: axis.len(),
             axis,
         }
     }
@@ -66,22 +64,23 @@ impl JetTables {
             return Ok(axes.map(JetTables::new));
         }
         let len = len.clamp(1, JET_LEN);
-        let fit = (plan.tolerance() * 0.02).max(2e-8);
+        let fit = plan.fit_target();
         let width = plan.kernel().width;
         let start = plan.table().degree();
+        // Coefficients past `len`: zero weights (fvr-core's blank tables).
+        let blank = CueTable::from_complex(&fvr_core::kernel::view::ComplexTable::scaled(
+            plan.table(),
+            num_complex::Complex64::new(0.0, 0.0),
+        ));
         let mut out = Vec::with_capacity(3);
         for d in 0..3 {
             let sys = crate::lsq::cached(cache, plan, width, d)?;
-            let blank = CueTable::from_complex(&fvr_core::kernel::view::ComplexTable::scaled(
-                plan.table(),
-                num_complex::Complex64::new(0.0, 0.0),
-            ));
             let mut tables = [blank; JET_LEN];
             for (m, t) in tables.iter_mut().enumerate().take(len) {
                 *t = sys.jet_table(scale * dir[d], m, start, fit)?;
             }
             let axis = JetAxis::new(tables.map(|t| t.to_complex()), len);
-            out.push(JetTables { axis, tables, len });
+            out.push(JetTables { axis, tables });
         }
         Ok([out[0], out[1], out[2]])
     }
@@ -101,7 +100,7 @@ impl<const L: usize> AxisKernel for JetCue<'_, L> {
     }
     #[inline(always)]
     fn weights(&self, u: f32, out: &mut [Jet<L>; MAX_WIDTH]) {
-        jet_weights(&self.0.tables, self.0.len, u, out)
+        jet_weights(&self.0.tables, self.0.axis.len(), u, out)
     }
 }
 
@@ -116,7 +115,7 @@ impl<const L: usize> TapWeight for Jet<L> {
     }
     #[inline(always)]
     fn conj(self) -> Jet<L> {
-        Jet(self.0.map(|c| c.conj()))
+        <Jet<L> as fvr_core::slice::Weight>::conj(self)
     }
 }
 
