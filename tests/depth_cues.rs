@@ -6,7 +6,8 @@ mod common;
 
 use common::*;
 use fvr_core::{
-    prepare, render, Background, Camera, DepthCue, Error, Frame, Light, Plan, PlanRequest, View,
+    prepare, render, Background, Camera, CueWidths, DepthCue, Error, Frame, Light, Plan,
+    PlanRequest, View,
 };
 use num_complex::Complex32;
 
@@ -315,6 +316,57 @@ fn exponential_with_background_and_offset() {
         let (img, _) = p.render(&f).unwrap();
         let err = rel_l2(&img, &exact);
         assert!(err <= 1e-4, "view {:?}: {err:.3e}", view.direction);
+    }
+}
+
+/// `CueWidths::Fitted`: exponential views take the widths their own data-aware estimate asks
+/// for, from the plan's base width up (`Plan::fitted_exponential`), not the worst case over all
+/// volumes. Still within the tolerance of the exact model and under their estimate, on smooth
+/// blobs (where the widths stay narrow) and on the full-band sphere + slab (where the estimate
+/// must widen them), on a plan made for plain views and on one made for the extinction.
+#[test]
+fn fitted_cue_widths_meet_the_tolerance_with_fewer_taps() {
+    let dims = [24, 22, 26];
+    let n = 26.0;
+    let smooth = sample_blobs(dims, &random_blobs(dims, 5, 7));
+    let hard = sphere_and_slab(dims);
+    for (name, volume) in [("blobs", &smooth), ("sphere+slab", &hard)] {
+        for (eps, planned_rn) in [(1e-4, 0.0), (1e-6, 0.0), (1e-6, 2.0)] {
+            let request = PlanRequest {
+                max_extinction: planned_rn / n,
+                cue_widths: CueWidths::Fitted,
+                ..PlanRequest::tolerance(eps)
+            };
+            let p = prepared(volume, dims, request, Background::Value(0.0));
+            let (mut narrower, mut total) = (0, 0);
+            for rn in [0.5, 2.0] {
+                let r = rn / n;
+                for view in views() {
+                    let f = frame(view, dims, DepthCue::Exponential { extinction: r });
+                    let cam = Camera::new(&f.view, f.size, dims).unwrap();
+                    let exact = exact_image_weighted(volume, dims, &cam, 0.0, |t| (-r * t).exp());
+                    let (img, rep) = p.render(&f).unwrap();
+                    let err = rel_l2(&img, &exact);
+                    let ctx = format!(
+                        "{name} eps {eps:e} plan R.N {planned_rn} R.N {rn} view {:?}",
+                        view.direction
+                    );
+                    assert!(err <= eps, "{ctx}: {err:.3e} (w {})", rep.kernel_width);
+                    assert!(rep.estimate >= err, "{ctx}: estimate {:.3e}", rep.estimate);
+                    let worst = p.plan.exponential_widths(r, cam.dir).unwrap();
+                    let widest = worst.iter().copied().max().unwrap_or(0);
+                    assert!(rep.kernel_width <= widest, "{ctx}: w {}", rep.kernel_width);
+                    narrower += usize::from(rep.kernel_width < widest);
+                    total += 1;
+                }
+            }
+            println!(
+                "{name} eps {eps:e} plan R.N {planned_rn}: {narrower} of {total} views narrower"
+            );
+            if name == "blobs" {
+                assert!(narrower > 0, "{name} eps {eps:e}: no view fitted narrower");
+            }
+        }
     }
 }
 

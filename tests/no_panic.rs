@@ -10,7 +10,7 @@
 
 use fvr_core::colour::{ControlPoint, TransferFunction, MAX_POINTS};
 use fvr_core::cue::paper_normalise;
-use fvr_core::plan::Weights;
+use fvr_core::plan::{CueWidths, Weights};
 use fvr_core::raycast::{Integration, Interpolation, Opacity, RayCast};
 use fvr_core::{
     prepare, render, render_channels, Background, Camera, DepthCue, Error, Frame, ImageSize,
@@ -197,6 +197,7 @@ proptest! {
             best_effort,
             max_extinction,
             weights: if lsq { Weights::LeastSquares } else { Weights::Kernel },
+            ..PlanRequest::default()
         };
         match Plan::new(dims, &request) {
             Err(_) => {}
@@ -260,6 +261,24 @@ fn plans() -> &'static [Plan] {
                 best_effort: true,
                 max_extinction: 0.1,
                 ..PlanRequest::tolerance(1e-3)
+            },
+        );
+        // Exponential widths fitted to the data: on a cued plan, and on a plain one at a
+        // tolerance only best effort reaches.
+        add(
+            [8, 7, 9],
+            PlanRequest {
+                max_extinction: 0.2,
+                cue_widths: CueWidths::Fitted,
+                ..PlanRequest::tolerance(1e-4)
+            },
+        );
+        add(
+            [9, 6, 7],
+            PlanRequest {
+                best_effort: true,
+                cue_widths: CueWidths::Fitted,
+                ..PlanRequest::tolerance(1e-7)
             },
         );
         out

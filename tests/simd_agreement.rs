@@ -451,10 +451,22 @@ fn every_cue_and_shading_matches_core() {
         ambient: 0.4,
         diffuse: 0.9,
     };
-    for (eps, rn) in [(1e-4, 2.0), (1e-6, 2.0), (1e-4, 8.0)] {
+    use fvr_core::CueWidths::{Fitted, WorstCase};
+    let mut fitted_narrower = 0;
+    // (eps, R N of the views, R N the plan is made for, widths): fitted widths on a plan made
+    // for plain views fit from its base width (its exponential views are beyond the plan's
+    // extinction, checked one by one).
+    for (eps, rn, planned_rn, cue_widths) in [
+        (1e-4, 2.0, 2.0, WorstCase),
+        (1e-6, 2.0, 2.0, WorstCase),
+        (1e-4, 8.0, 8.0, WorstCase),
+        (1e-6, 2.0, 0.0, Fitted),
+        (1e-4, 4.0, 0.0, Fitted),
+    ] {
         let r = rn / 32.0;
         let req = PlanRequest {
-            max_extinction: r,
+            max_extinction: planned_rn / 32.0,
+            cue_widths,
             ..PlanRequest::tolerance(eps)
         };
         let plan = Plan::new(dims, &req).unwrap();
@@ -485,6 +497,7 @@ fn every_cue_and_shading_matches_core() {
             .collect();
         let mut worst = [0.0f64; 6];
         let mut widest = 0;
+        let mut narrower = 0;
         let cue_index = |c: &DepthCue| cues.iter().position(|x| x == c).unwrap_or(0);
         for (vi, view) in test_views(2, 19).into_iter().enumerate() {
             let size = covering_size(&view, dims);
@@ -517,7 +530,8 @@ fn every_cue_and_shading_matches_core() {
                         );
                         let d = rel_l2(&img, &to_f64(&want[0]));
                         let ctx = format!(
-                            "eps {eps:e} R.N {rn} {cue:?} light {} view {:?} threads {}",
+                            "eps {eps:e} R.N {rn} {cue_widths:?} {cue:?} light {} view {:?} \
+                             threads {}",
                             lit.is_some(),
                             view.direction,
                             rd.threads()
@@ -528,6 +542,9 @@ fn every_cue_and_shading_matches_core() {
                         widest = widest.max(rep.kernel_width);
                         if cue == (DepthCue::Exponential { extinction: r }) && lit.is_none() {
                             let cam = Camera::new(&view, size, dims).unwrap();
+                            let worst_case = plan.exponential_widths(r, cam.dir).unwrap();
+                            let narrow = rep.kernel_width < worst_case.into_iter().max().unwrap();
+                            narrower += usize::from(narrow);
                             let exact = closed_form_image(&blobs, &cam, r);
                             let e = rel_l2(&img, &exact);
                             assert!(e <= eps, "{ctx}: vs closed form {e:.2e}");
@@ -541,11 +558,23 @@ fn every_cue_and_shading_matches_core() {
             }
         }
         eprintln!(
-            "eps {eps:e} R.N {rn}: widest kernel {widest}, worst vs core per cue \
+            "eps {eps:e} R.N {rn} {cue_widths:?}: widest kernel {widest}, worst vs core per cue \
              (none, exp, paper, paper16, taylor3, linear) {:?}",
             worst.map(|x| format!("{x:.1e}"))
         );
+        if cue_widths == WorstCase {
+            assert_eq!(
+                narrower, 0,
+                "eps {eps:e} R.N {rn}: worst-case widths narrowed"
+            );
+        } else {
+            fitted_narrower += narrower;
+        }
     }
+    assert!(
+        fitted_narrower > 0,
+        "no fitted exponential view was narrower"
+    );
 }
 
 /// The threaded ray caster is fvr-core's, bitwise, for every thread count: trilinear and

@@ -224,6 +224,12 @@ pub struct RenderOpts {
     /// Accept the most accurate plan when the tolerance cannot be reached
     #[arg(long)]
     pub best_effort: bool,
+    /// Kernel widths of exponentially cued views: worst-case (the same for every volume, so
+    /// the tolerance holds whatever the data), or fitted per view to this volume's data-aware
+    /// estimate (fewer taps when its energy stays off the box faces; plain views keep their
+    /// width)
+    #[arg(long, value_enum, default_value_t = CueWidthsArg::WorstCase)]
+    pub cue_widths: CueWidthsArg,
     /// Constant background split off before the transform and added back exactly (DESIGN
     /// section 2): auto = the median of the border voxels
     #[arg(long, value_name = "auto|VALUE", default_value = "auto", value_parser = parse_background,
@@ -518,6 +524,12 @@ pub enum KernelArg {
     Pswf,
     Trilinear,
     Nearest,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CueWidthsArg {
+    WorstCase,
+    Fitted,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -5,8 +5,8 @@
 //! with one line naming the problem. Nothing here writes a file.
 
 use crate::cli::{
-    Backend, BackgroundArg, EndianArg, InputArgs, KernelArg, Phantom, PlannedOpts, RenderOpts,
-    Scene, SpacingArg,
+    Backend, BackgroundArg, CueWidthsArg, EndianArg, InputArgs, KernelArg, Phantom, PlannedOpts,
+    RenderOpts, Scene, SpacingArg,
 };
 use crate::colour::{self, Emission};
 use crate::failure::{buffer, Failure};
@@ -21,7 +21,7 @@ use fvr_core::{
     Background, Error, Frame, FrameReport, KernelChoice, KernelFamily, Plan, PlanRequest, Spectrum,
     SpectrumMeta,
 };
-use fvr_core::{DepthCue, Format, Precision, Sample};
+use fvr_core::{CueWidths, DepthCue, Format, Precision, Sample};
 use num_complex::Complex32;
 use std::path::Path;
 use std::time::Instant;
@@ -315,6 +315,10 @@ pub fn plan_request(opts: &RenderOpts, look: &Look) -> Result<PlanRequest, Failu
         kernel,
         best_effort: opts.best_effort,
         max_extinction: look.plan_extinction(),
+        cue_widths: match opts.cue_widths {
+            CueWidthsArg::WorstCase => CueWidths::WorstCase,
+            CueWidthsArg::Fitted => CueWidths::Fitted,
+        },
         ..PlanRequest::default()
     })
 }

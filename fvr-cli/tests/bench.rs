@@ -201,3 +201,51 @@ fn both_backends_render_the_same_image() {
         .count();
     assert_eq!(differ, 0, "turntable frames differ between backends");
 }
+
+#[test]
+fn bench_fits_cue_widths_on_request() {
+    // Worst-case and fitted widths of the same exponential views, on both backends: both
+    // within the tolerance of the exact model (slice points) and of the closed form, the
+    // fitted ones never wider on average; an unknown choice is a usage error.
+    let run = |widths: &str, backend: &str| {
+        fvr_s(&s(&[
+            "bench",
+            "--phantom=blobs:32",
+            "--views=6",
+            "--tolerance=1e-6",
+            "--cue=exp",
+            "--extinction=0.0625",
+            &format!("--cue-widths={widths}"),
+            &format!("--backend={backend}"),
+            "--reference-points=300",
+            "--prepare-reps=1",
+            "--json",
+        ]))
+        .json()
+    };
+    for backend in ["core", "simd"] {
+        let worst = run("worst-case", backend);
+        let fitted = run("fitted", backend);
+        assert_eq!(worst["cue_widths"], "worst-case");
+        assert_eq!(fitted["cue_widths"], "fitted");
+        let mean =
+            |j: &serde_json::Value| j["results"][0]["view_kernel_width_mean"].as_f64().unwrap();
+        for j in [&worst, &fitted] {
+            let r = &j["results"][0];
+            assert!(r["error"].as_f64().unwrap() <= 1e-6, "{backend}: {r}");
+            assert!(
+                r["error_closed_form"].as_f64().unwrap() <= 1e-6,
+                "{backend}: {r}"
+            );
+        }
+        assert!(
+            mean(&fitted) < mean(&worst),
+            "{backend}: fitted {} against worst case {}",
+            mean(&fitted),
+            mean(&worst)
+        );
+    }
+    let r = fvr_s(&s(&["bench", "--phantom=blobs:8", "--cue-widths=narrow"]));
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("--cue-widths"), "{}", r.stderr);
+}

@@ -41,7 +41,8 @@ pub use cue::{DepthCue, Light};
 pub use error::Error;
 pub use kernel::{KernelFamily, KernelShape};
 pub use plan::{
-    ErrorEstimate, KernelChoice, Memory, Plan, PlanRequest, F32_FLOOR, Q15_FLOOR, Q31_FLOOR,
+    CueWidths, ErrorEstimate, KernelChoice, Memory, Plan, PlanRequest, F32_FLOOR, Q15_FLOOR,
+    Q31_FLOOR,
 };
 pub use prepare::{prepare, prepare_as, Background};
 pub use render::{

@@ -70,6 +70,33 @@ pub enum Weights {
     Kernel,
 }
 
+/// How an exponentially cued view's per-axis widths are chosen (least-squares weights only).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CueWidths {
+    /// The worst case over every volume up to the plan's extinction
+    /// ([`Plan::exponential_widths`]): data-independent, so rendering stays exactly linear in
+    /// the volume, and the tolerance holds for any volume.
+    #[default]
+    WorstCase,
+    /// Fitted per view to the data ([`Plan::fitted_exponential`]): the narrowest widths, from
+    /// the plan's base width up, whose data-aware view estimate meets the tolerance; the
+    /// worst-case widths when none does. The planner then keeps the plain views' base width
+    /// (when its worst-case widths serve `max_extinction`) instead of widening it for the cue.
+    /// Fewer taps on volumes whose energy stays away from the box faces; rendering is then
+    /// linear in the volume only to within the tolerance, and the tolerance rests on the
+    /// data-aware estimate.
+    Fitted,
+}
+
+/// Widening steps [`Plan::fitted_exponential`] tries before it takes the worst-case widths:
+/// each costs up to three table builds and estimates.
+pub const FITTED_WIDTH_STEPS: usize = 3;
+
+/// With [`CueWidths::Fitted`] the planner keeps the plain views' base width when the worst
+/// cued view there (the fallback of a view that does not fit) costs at most this many times
+/// the taps of the cheapest base's.
+pub const FITTED_BASE_COST: f64 = 1.25;
+
 /// What the caller asks of the planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanRequest {
@@ -89,6 +116,8 @@ pub struct PlanRequest {
     pub max_extinction: f64,
     /// How the interpolation weights are obtained (least squares by default).
     pub weights: Weights,
+    /// How exponentially cued views choose their widths (worst case by default).
+    pub cue_widths: CueWidths,
 }
 
 /// How closely a kernel's or a per-view weight table's polynomial fit must follow the weights
@@ -107,6 +136,7 @@ impl Default for PlanRequest {
             best_effort: false,
             max_extinction: 0.0,
             weights: Weights::LeastSquares,
+            cue_widths: CueWidths::WorstCase,
         }
     }
 }
@@ -223,6 +253,7 @@ pub struct Plan {
     table: KernelTable,
     deapod: Deapodization,
     weights: Weights,
+    cue_widths: CueWidths,
     axis_tables: [KernelTable; 3],
     /// Least-squares weights only: per axis, the largest |R V_d| each width serves within the
     /// per-axis share of the tolerance (0 where a width was not examined).
@@ -356,6 +387,7 @@ impl Plan {
                 table,
                 deapod,
                 weights,
+                cue_widths: request.cue_widths,
                 axis_tables,
                 cue_reach: [[0.0; MAX_WIDTH + 1]; 3],
                 cue_share: 1.0 / 3.0,
@@ -397,12 +429,14 @@ impl Plan {
         };
         let mut plan = plan;
         let fixed = matches!(request.kernel, KernelChoice::Fixed(_));
-        if plan.weights == Weights::LeastSquares && r_max > 0.0 && fixed {
+        let cued = plan.weights == Weights::LeastSquares && r_max > 0.0;
+        if cued && fixed {
             plan = plan.with_cue_widths()?;
-        } else if plan.weights == Weights::LeastSquares && r_max > 0.0 {
+        } else if cued {
             // A wider base kernel costs plain views taps but lets cued ones widen less: keep the
             // base width whose worst cued view (along an axis, or the diagonal) is cheapest.
             let mut best: Option<(usize, Plan)> = None;
+            let mut plain_base: Option<(usize, Plan)> = None;
             let base = plan.shape;
             for width in base.width..=MAX_WIDTH {
                 // A wider base costs at least width^3 taps per cued view: stop once that is no
@@ -433,13 +467,24 @@ impl Plan {
                     continue;
                 }
                 let cost = trial.worst_cued_taps();
+                if width == base.width {
+                    plain_base = Some((cost, trial));
+                }
                 if best.as_ref().is_none_or(|(c, _)| cost < *c) {
                     best = Some((cost, trial));
                 }
             }
-            plan = match best {
-                Some((_, p)) => p,
-                None => plan.with_cue_widths()?,
+            // Fitted widths start each cued view at the base width: they keep the plain views'
+            // base unless its worst case (the fallback) costs much more than the best base's.
+            let fitted = request.cue_widths == CueWidths::Fitted;
+            plan = match (best, plain_base) {
+                (Some((c, _)), Some((cp, p)))
+                    if fitted && cp as f64 <= FITTED_BASE_COST * c as f64 =>
+                {
+                    p
+                }
+                (Some((_, p)), _) => p,
+                (None, _) => plan.with_cue_widths()?,
             };
         }
         let total = plan.estimate.total();
@@ -547,6 +592,17 @@ impl Plan {
     /// How the interpolation weights are obtained.
     pub fn weights(&self) -> Weights {
         self.weights
+    }
+
+    /// How exponentially cued views choose their widths.
+    pub fn cue_widths(&self) -> CueWidths {
+        self.cue_widths
+    }
+
+    /// Exponential views fit their widths to the data: asked for, and the weights are
+    /// least-squares tables (a kernel's own continuation has the kernel's width).
+    pub fn fits_cue_widths(&self) -> bool {
+        self.cue_widths == CueWidths::Fitted && self.weights == Weights::LeastSquares
     }
 
     /// The plain interpolation weights of each axis (x, y, z), as the slice loop evaluates them.
@@ -680,7 +736,14 @@ impl Plan {
         Ok(out)
     }
 
-    fn least_squares_table(&self, d: usize, width: usize, a: f64) -> Result<ComplexTable, Error> {
+    /// Axis d's least-squares table of the exponential cue `exp(-a x_d)` at `width` taps.
+    pub fn least_squares_table(
+        &self,
+        d: usize,
+        width: usize,
+        a: f64,
+    ) -> Result<ComplexTable, Error> {
+        let d = d.min(2);
         let fit_target = self.fit_target();
         AxisSystem::new(width, self.dims[d], self.grid[d], &self.deapod)?.complex_table(
             a,
@@ -802,6 +865,84 @@ impl Plan {
             }
         }
         Ok(())
+    }
+
+    /// The tables of an exponentially cued view chosen on the data ([`CueWidths::Fitted`]):
+    /// the narrowest per-axis widths, from the base width up, whose view estimate (`estimate`:
+    /// the backend's [`Plan::frame_estimate`] over its channels, data-aware through their
+    /// energy profiles) meets the tolerance, else the worst-case widths of
+    /// [`Plan::exponential_widths`], which serve any volume up to the plan's extinction. Each
+    /// step widens by one tap the axis whose widening lowers the estimate most, at most
+    /// [`FITTED_WIDTH_STEPS`] steps. `table(d, w)` builds axis d's least-squares table at
+    /// width w (each backend with its own solver). Returns the tables and their estimate.
+    pub fn fitted_exponential<T: TapValues + Copy>(
+        &self,
+        r: f64,
+        dir: [f64; 3],
+        mut table: impl FnMut(usize, usize) -> Result<T, Error>,
+        estimate: impl Fn([&dyn TapValues; 3]) -> f64,
+    ) -> Result<([T; 3], f64), Error> {
+        // The worst-case widths of a view beyond the plan's extinction (no reach table) cost a
+        // least-squares solve per width tried: computed only on the fallback then.
+        let planned = if r <= self.max_extinction {
+            Some(self.exponential_widths(r, dir)?)
+        } else {
+            None
+        };
+        let cap = planned.unwrap_or([MAX_WIDTH; 3]);
+        let judge = |t: &[T; 3]| estimate([&t[0], &t[1], &t[2]]);
+        let mut widths = [0, 1, 2].map(|d| self.shape.width.min(cap[d]));
+        if Some(widths) != planned {
+            let mut tables = [
+                table(0, widths[0])?,
+                table(1, widths[1])?,
+                table(2, widths[2])?,
+            ];
+            let mut e = judge(&tables);
+            let mut gain = f64::INFINITY;
+            for step in 0..FITTED_WIDTH_STEPS {
+                if e <= self.tolerance {
+                    return Ok((tables, e));
+                }
+                // Give up early (each try costs table builds) when the last step's gain,
+                // repeated over the steps left, would not reach the tolerance.
+                let left = (FITTED_WIDTH_STEPS - step) as f64;
+                if e > self.tolerance * libm::pow(gain, left) {
+                    break;
+                }
+                let mut best: Option<(usize, T, f64)> = None;
+                for d in 0..3 {
+                    if widths[d] >= cap[d] || r * dir[d] == 0.0 {
+                        continue;
+                    }
+                    let mut trial = tables;
+                    trial[d] = table(d, widths[d] + 1)?;
+                    let te = judge(&trial);
+                    if best.as_ref().is_none_or(|b| te < b.2) {
+                        best = Some((d, trial[d], te));
+                    }
+                }
+                let Some((d, t, te)) = best else { break };
+                widths[d] += 1;
+                tables[d] = t;
+                gain = e / te;
+                e = te;
+            }
+            if e <= self.tolerance {
+                return Ok((tables, e));
+            }
+        }
+        let worst = match planned {
+            Some(w) => w,
+            None => self.exponential_widths(r, dir)?,
+        };
+        let tables = [
+            table(0, worst[0])?,
+            table(1, worst[1])?,
+            table(2, worst[2])?,
+        ];
+        let e = judge(&tables);
+        Ok((tables, e))
     }
 
     /// The widths per axis of an exponentially cued view along `dir` with extinction `r`.

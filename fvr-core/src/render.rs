@@ -15,7 +15,7 @@ use crate::error::{Buffer, Error};
 use crate::fixed::{CQ31, Q15, Q31};
 use crate::image::{synthesize, synthesize_as, workspace_len_as, PixelOps};
 use crate::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
-use crate::kernel::view::TapValues;
+use crate::kernel::view::{ComplexTable, TapValues};
 use crate::plan::Plan;
 pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
 use crate::sample::Sample;
@@ -89,7 +89,6 @@ pub fn render_channels(
         None => None,
     };
     let dir = camera.dir;
-    let fit_target = plan.fit_target();
     let mut estimate = view_estimate(spectra.iter().copied(), &DepthCue::None, dir, None);
     let mut kernel_width = plan.kernel().width;
     let mut job = Channels {
@@ -118,7 +117,7 @@ pub fn render_channels(
             f32_plain(&mut job, plan, light, dir)?
         }
         DepthCue::Exponential { extinction: r } => {
-            let (width, view) = f32_exponential(&mut job, plan, light, dir, r, fit_target)?;
+            let (width, view) = f32_exponential(&mut job, plan, light, dir, r)?;
             estimate = view;
             kernel_width = width.unwrap_or(kernel_width);
         }
@@ -257,8 +256,40 @@ fn f32_plain(job: &mut Channels, plan: &Plan, light: Lit, dir: [f64; 3]) -> Resu
     job.run(plan.axis_tables(), |v, k| finish(*v, k))
 }
 
-/// Returns the widest axis's taps and the view's estimate; a view beyond the plan's extinction
-/// is refused when its own estimate misses the tolerance.
+/// The per-axis tables of an exponentially cued f32 view of `spectra` (channels of one plan)
+/// along `dir` (unit) with extinction `r`, and the view's data-aware estimate
+/// ([`view_estimate`]): fitted to the data when the plan asks for it
+/// ([`Plan::fits_cue_widths`]), else the plan's worst-case widths. A view beyond the plan's
+/// extinction is refused when its estimate misses the tolerance.
+pub fn exponential_tables<'s, 'a: 's>(
+    spectra: impl IntoIterator<Item = &'s Spectrum<'a>> + Clone,
+    plan: &Plan,
+    dir: [f64; 3],
+    r: f64,
+) -> Result<([ComplexTable; 3], f64), Error> {
+    let cue = DepthCue::Exponential { extinction: r };
+    let judge = |t: [&dyn TapValues; 3]| view_estimate(spectra.clone(), &cue, dir, Some(t));
+    let (axes, estimate) = if plan.fits_cue_widths() {
+        plan.fitted_exponential(
+            r,
+            dir,
+            |d, w| plan.least_squares_table(d, w, r * dir[d]),
+            judge,
+        )?
+    } else {
+        let fit_target = plan.fit_target();
+        let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+        let axes = [axes[0]?, axes[1]?, axes[2]?];
+        let e = judge([&axes[0], &axes[1], &axes[2]]);
+        (axes, e)
+    };
+    if r > plan.max_extinction() {
+        plan.check_estimate(estimate)?;
+    }
+    Ok((axes, estimate))
+}
+
+/// Returns the widest axis's taps and the view's estimate.
 #[inline(never)]
 fn f32_exponential(
     job: &mut Channels,
@@ -266,19 +297,8 @@ fn f32_exponential(
     light: Lit,
     dir: [f64; 3],
     r: f64,
-    fit_target: f64,
 ) -> Result<(Option<usize>, f64), Error> {
-    let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
-    let axes = [axes[0]?, axes[1]?, axes[2]?];
-    let estimate = view_estimate(
-        job.spectra.iter().copied(),
-        job.cue,
-        dir,
-        Some([&axes[0], &axes[1], &axes[2]]),
-    );
-    if r > plan.max_extinction() {
-        plan.check_estimate(estimate)?;
-    }
+    let (axes, estimate) = exponential_tables(job.spectra.iter().copied(), plan, dir, r)?;
     let finish = shading(light, dir, r);
     job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
     Ok((axes.iter().map(|a| a.width()).max(), estimate))

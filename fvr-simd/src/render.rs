@@ -608,14 +608,20 @@ fn build_job(
                 Ok::<(), Error>(())
             };
             if plan.weights() == Weights::LeastSquares {
-                let widths = plan.exponential_widths(r, dir)?;
-                let mut tables = Vec::with_capacity(3);
-                for d in 0..3 {
-                    let sys = crate::lsq::cached(cache, plan, widths[d], d)?;
-                    tables.push(sys.table(r * dir[d], plan.table().degree(), fit_target)?);
-                }
-                kernel_width = widths.iter().copied().max().unwrap_or(kernel_width);
-                let axes = [tables[0], tables[1], tables[2]];
+                let degree = plan.table().degree();
+                let mut table = |d: usize, w: usize| {
+                    crate::lsq::cached(cache, plan, w, d)?.table(r * dir[d], degree, fit_target)
+                };
+                let axes = if plan.fits_cue_widths() {
+                    let (axes, _) = plan.fitted_exponential(r, dir, &mut table, |t| {
+                        view_estimate(spectra, &cue, dir, Some(t))
+                    })?;
+                    axes
+                } else {
+                    let w = plan.exponential_widths(r, dir)?;
+                    [table(0, w[0])?, table(1, w[1])?, table(2, w[2])?]
+                };
+                kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
                 judge([&axes[0], &axes[1], &axes[2]])?;
                 (Kernels::Cue(Box::new(axes)), shading(r), None)
             } else {

@@ -19,7 +19,7 @@
 //! Sweeps multiply the configurations; `--svg` draws ms per view against error.
 
 use super::Global;
-use crate::cli::{default_backend, Backend, BenchCmd, Phantom, PlannedOpts};
+use crate::cli::{default_backend, Backend, BenchCmd, CueWidthsArg, Phantom, PlannedOpts};
 use crate::failure::Failure;
 use crate::look::{self, Look};
 use crate::pipeline::{self, Engine, Prepared, Source};
@@ -50,6 +50,9 @@ pub struct BenchResult {
     pub kernel_width: usize,
     /// Taps per axis of view 0's interpolation (wider for a cued view).
     pub view_kernel_width: usize,
+    /// The mean over the views of their widest axis's taps (cued views' widths vary by
+    /// direction, and with `--cue-widths fitted` by the data).
+    pub view_kernel_width_mean: f64,
     pub sigma: f64,
     pub grid: [usize; 3],
     pub slice_grid: [usize; 2],
@@ -98,6 +101,8 @@ pub struct BenchReport {
     pub source: String,
     pub cue: &'static str,
     pub cue_weight: String,
+    /// `worst-case` or `fitted` (`--cue-widths`).
+    pub cue_widths: &'static str,
     pub light: bool,
     pub views: usize,
     /// The first configuration's figures, repeated at the top level.
@@ -299,6 +304,10 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
         source: source_name,
         cue: look.name(),
         cue_weight: look.weight_text(),
+        cue_widths: match cmd.opts.cue_widths {
+            CueWidthsArg::WorstCase => "worst-case",
+            CueWidthsArg::Fitted => "fitted",
+        },
         light: look.light.is_some(),
         views: cmd.views,
         prepare_ms: first.prepare_ms,
@@ -494,10 +503,12 @@ fn measure(
     let fr = pipeline::render_frame(&frames[0], look, &mut images, &mut engine)?;
     let image0 = images[0].clone();
     let mut ms = Vec::with_capacity(frames.len());
+    let mut widths = 0;
     for f in frames {
         let t = Instant::now();
-        pipeline::render_frame(f, look, &mut images, &mut engine)?;
+        let report = pipeline::render_frame(f, look, &mut images, &mut engine)?;
         ms.push(t.elapsed().as_secs_f64() * 1e3);
+        widths += report.kernel_width;
     }
     // Slice values of view 0 at the reference points.
     let widen = |v: Vec<Complex32>| -> Vec<Complex64> {
@@ -555,6 +566,7 @@ fn measure(
         kernel: k.family.name(),
         kernel_width: k.width,
         view_kernel_width: fr.kernel_width,
+        view_kernel_width_mean: widths as f64 / frames.len().max(1) as f64,
         sigma: plan.sigma(),
         grid: plan.grid(),
         slice_grid: [fr.camera.lu, fr.camera.lv],
@@ -603,16 +615,9 @@ fn core_slice_points(
         fvr_core::slice::extract(spectrum, &camera, plan.axis_tables(), finish, &mut slice)
             .map_err(fail)?;
     } else {
-        if r > plan.max_extinction() {
-            return Ok(None);
-        }
-        let fit = plan.fit_target();
-        let t = [0, 1, 2].map(|d| plan.exponential_table(d, r * camera.dir[d], fit));
-        let t = [
-            t[0].map_err(fail)?,
-            t[1].map_err(fail)?,
-            t[2].map_err(fail)?,
-        ];
+        // The tables the renderer chose for this view (fitted or worst case).
+        let (t, _) =
+            fvr_core::render::exponential_tables([spectrum], plan, camera.dir, r).map_err(fail)?;
         fvr_core::slice::extract(spectrum, &camera, [&t[0], &t[1], &t[2]], finish, &mut slice)
             .map_err(fail)?;
     }
