@@ -604,17 +604,18 @@ impl Default for FastTaps {
     }
 }
 
-/// Asks for the line holding `data[at]` to be brought into L2 (`prefetcht1`): a hint, no load,
-/// nothing happens for an index out of range. See [`FastTaps::prefetch`].
+/// Asks for the line holding `data[at]` to be brought into L2 (`prefetcht1`): a hint, no load;
+/// an index out of range prefetches an unrelated line, harmlessly. See [`FastTaps::prefetch`].
 #[inline(always)]
 #[allow(unsafe_code)]
 pub(crate) fn prefetch(data: &[f32], at: usize) {
     #[cfg(target_arch = "x86_64")]
-    if at < data.len() {
+    {
         use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T1};
-        // SAFETY: `at` is inside `data`, so the pointer is in bounds; a prefetch reads nothing
-        // into the program and cannot fault.
-        unsafe { _mm_prefetch::<_MM_HINT_T1>(data.as_ptr().add(at).cast::<i8>()) }
+        // SAFETY: a prefetch reads nothing into the program and cannot fault, whatever the
+        // address; `wrapping_add` forms the address without `add`'s in-bounds requirement, so
+        // no range check (two per tap row, a branch each) is needed.
+        unsafe { _mm_prefetch::<_MM_HINT_T1>(data.as_ptr().wrapping_add(at).cast::<i8>()) }
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = (data, at);
