@@ -22,16 +22,16 @@ label = sys.argv[1]
 d = json.load(sys.stdin)
 g = lambda x: "-" if x is None else "%.2g" % x
 for r in d["results"]:
-    print("| %s | %s | %s | %s | %g | %d | %s | %.3f | %.3f | %.1f |" % (
+    print("| %s | %s | %s | %s | %g | %d (%.1f) | %s | %.3f | %.3f | %.1f |" % (
         label, r.get("precision", "f32"), r["backend"], r["threads"], r["sigma"],
-        r.get("view_kernel_width", r["kernel_width"]),
+        r["view_kernel_width"], r["view_kernel_width_mean"],
         g(r["error"]), r["ms_per_view"], r["ms_per_view_min"], r["prepare_ms"]))
 ' "$label"
 }
 
 header() {
     echo
-    echo "| case | precision | backend | threads | sigma | w | error vs exact | ms/view median | ms/view min | prepare ms |"
+    echo "| case | precision | backend | threads | sigma | w view 0 (mean) | error vs exact | ms/view median | ms/view min | prepare ms |"
     echo "|---|---|---|---|---|---|---|---|---|---|"
 }
 
@@ -63,6 +63,8 @@ if [[ $section == all || $section == extinction ]]; then
         ext=()
         [[ $rn != 0 ]] && ext=(--cue exp --extinction "$(python3 -c "print($rn / 128)")")
         row "R N = $rn" --phantom blobs:128 --views 32 --tolerance 1e-6 "${ext[@]}" --threads 2
+        [[ $rn != 0 ]] && row "R N = $rn, fitted widths" --phantom blobs:128 --views 32 \
+            --tolerance 1e-6 "${ext[@]}" --threads 2 --cue-widths fitted
     done
 fi
 

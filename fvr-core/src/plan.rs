@@ -95,7 +95,7 @@ pub const FITTED_WIDTH_STEPS: usize = 3;
 /// With [`CueWidths::Fitted`] the planner keeps the plain views' base width when the worst
 /// cued view there (the fallback of a view that does not fit) costs at most this many times
 /// the taps of the cheapest base's.
-pub const FITTED_BASE_COST: f64 = 1.25;
+pub const FITTED_BASE_COST: f64 = 1.5;
 
 /// What the caller asks of the planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
