@@ -600,37 +600,34 @@ fn build_job(
         DepthCue::Exponential { extinction: r } => {
             // The view's own data-aware estimate from the tables it renders with (fvr-core's
             // rule: a view beyond the plan's extinction is refused when it misses).
-            let mut judge = |tables: [&dyn TapValues; 3]| {
-                estimate = view_estimate(spectra, &cue, dir, Some(tables));
-                if r > plan.max_extinction() {
-                    plan.check_estimate(estimate)?;
-                }
-                Ok::<(), Error>(())
-            };
-            if plan.weights() == Weights::LeastSquares {
+            let estimate_of = |t: [&dyn TapValues; 3]| view_estimate(spectra, &cue, dir, Some(t));
+            let (kernels, view) = if plan.weights() == Weights::LeastSquares {
                 let degree = plan.table().degree();
                 let mut table = |d: usize, w: usize| {
                     crate::lsq::cached(cache, plan, w, d)?.table(r * dir[d], degree, fit_target)
                 };
-                let axes = if plan.fits_cue_widths() {
-                    let (axes, _) = plan.fitted_exponential(r, dir, &mut table, |t| {
-                        view_estimate(spectra, &cue, dir, Some(t))
-                    })?;
-                    axes
+                let (axes, e) = if plan.fits_cue_widths() {
+                    plan.fitted_exponential(r, dir, &mut table, estimate_of)?
                 } else {
                     let w = plan.exponential_widths(r, dir)?;
-                    [table(0, w[0])?, table(1, w[1])?, table(2, w[2])?]
+                    let axes = [table(0, w[0])?, table(1, w[1])?, table(2, w[2])?];
+                    let e = estimate_of([&axes[0], &axes[1], &axes[2]]);
+                    (axes, e)
                 };
                 kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
-                judge([&axes[0], &axes[1], &axes[2]])?;
-                (Kernels::Cue(Box::new(axes)), shading(r), None)
+                (Kernels::Cue(Box::new(axes)), e)
             } else {
                 let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
                 let axes = [axes[0]?, axes[1]?, axes[2]?];
-                judge([&axes[0], &axes[1], &axes[2]])?;
+                let e = estimate_of([&axes[0], &axes[1], &axes[2]]);
                 kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
-                (Kernels::Tables(Box::new(axes)), shading(r), None)
+                (Kernels::Tables(Box::new(axes)), e)
+            };
+            estimate = view;
+            if r > plan.max_extinction() {
+                plan.check_estimate(estimate)?;
             }
+            (kernels, shading(r), None)
         }
         DepthCue::ExponentialConvolved {
             extinction: r,
