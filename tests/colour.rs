@@ -271,3 +271,60 @@ fn paper_normalisation_matches_compositing_from_the_entry_point() {
     }
     assert!(fvr_core::cue::paper_normalise(&rep.camera, [n; 3], 0.0, &mut img).is_err());
 }
+
+/// The sphere-plane scene at R N = 6 along +-z, each channel against the exact model at
+/// tolerance 1e-3: with the plan's worst-case widths the blue plane seen along -z missed by
+/// 3.8x (3.8e-3; its view's own estimate said 4.4e-3), so a view whose estimate misses is
+/// widened until it meets it (`Plan::exponential_view`). Both backends.
+#[test]
+fn sphere_plane_exponential_views_meet_the_tolerance() {
+    let n = 48;
+    let dims = [n, n, n];
+    let r = 6.0 / n as f64;
+    let eps = 1e-3;
+    let (_, vols) = sphere_plane(n);
+    let request = PlanRequest {
+        max_extinction: r,
+        ..PlanRequest::tolerance(eps)
+    };
+    let plan = Plan::new(dims, &request).unwrap();
+    for (c, vol) in vols.iter().enumerate() {
+        let mut spec = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
+        let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
+        let meta = prepare(&plan, vol, Background::Value(0.0), &mut spec, &mut scratch)
+            .unwrap()
+            .meta();
+        let spectrum = Spectrum::from_meta(&plan, &spec, meta).unwrap();
+        let simd = fvr_simd::prepare(&plan, vol, Background::Value(0.0), 2).unwrap();
+        let mut renderer = fvr_simd::Renderer::new(&simd, 2).unwrap();
+        for z in [1.0, -1.0] {
+            let view = View::along([0.0, 0.0, z]);
+            let size = covering_size(&view, dims);
+            let frame = Frame {
+                view,
+                size,
+                cue: DepthCue::Exponential { extinction: r },
+                light: None,
+            };
+            let cam = Camera::new(&view, size, dims).unwrap();
+            let exact = exact_image_weighted(vol, dims, &cam, 0.0, |t| (-r * t).exp());
+            let mem = plan.memory_for_view(&frame.view, frame.size).unwrap();
+            let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
+            let mut core = vec![0.0f32; size.width * size.height];
+            let rep = fvr_core::render(&spectrum, &frame, &mut core, &mut ws).unwrap();
+            let mut fast = vec![0.0f32; size.width * size.height];
+            let fast_rep = renderer.render_frame(&frame, &mut fast).unwrap();
+            for (name, img, rep) in [("core", &core, rep), ("simd", &fast, fast_rep)] {
+                let err = rel_l2(img, &exact);
+                let ctx = format!("{name} channel {c} view z {z}");
+                assert!(err <= eps, "{ctx}: {err:.2e} (w {})", rep.kernel_width);
+                assert!(rep.estimate <= eps, "{ctx}: estimate {:.2e}", rep.estimate);
+                assert!(
+                    rep.estimate >= err,
+                    "{ctx}: estimate {:.2e} < {err:.2e}",
+                    rep.estimate
+                );
+            }
+        }
+    }
+}

@@ -320,7 +320,7 @@ fn exponential_with_background_and_offset() {
 }
 
 /// `CueWidths::Fitted`: exponential views take the widths their own data-aware estimate asks
-/// for, from the plan's base width up (`Plan::fitted_exponential`), not the worst case over all
+/// for, from the plan's base width up (`Plan::exponential_view`), not the worst case over all
 /// volumes. Still within the tolerance of the exact model and under their estimate, on smooth
 /// blobs (where the widths stay narrow) and on the full-band sphere + slab (where the estimate
 /// must widen them), on a plan made for plain views and on one made for the extinction.

@@ -78,7 +78,7 @@ pub enum CueWidths {
     /// the volume, and the tolerance holds for any volume.
     #[default]
     WorstCase,
-    /// Fitted per view to the data ([`Plan::fitted_exponential`]): the narrowest widths, from
+    /// Fitted per view to the data ([`Plan::exponential_view`]): the narrowest widths, from
     /// the plan's base width up, whose data-aware view estimate meets the tolerance; the
     /// worst-case widths when none does. The planner then keeps the plain views' base width
     /// (when its worst-case widths serve `max_extinction`) instead of widening it for the cue.
@@ -88,7 +88,7 @@ pub enum CueWidths {
     Fitted,
 }
 
-/// Widening steps [`Plan::fitted_exponential`] tries before it takes the worst-case widths:
+/// Widening steps [`CueWidths::Fitted`] tries before it takes the worst-case widths:
 /// each costs up to three table builds and estimates.
 pub const FITTED_WIDTH_STEPS: usize = 3;
 
@@ -96,6 +96,15 @@ pub const FITTED_WIDTH_STEPS: usize = 3;
 /// cued view there (the fallback of a view that does not fit) costs at most this many times
 /// the taps of the cheapest base's.
 pub const FITTED_BASE_COST: f64 = 1.5;
+
+/// How [`Plan::exponential_view`] widens a view: up to which widths, which axes, how many
+/// steps, and whether to stop once the last step's gain cannot reach the tolerance.
+struct Widening {
+    cap: [usize; 3],
+    axes: [bool; 3],
+    steps: usize,
+    give_up: bool,
+}
 
 /// What the caller asks of the planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -599,12 +608,6 @@ impl Plan {
         self.cue_widths
     }
 
-    /// Exponential views fit their widths to the data: asked for, and the weights are
-    /// least-squares tables (a kernel's own continuation has the kernel's width).
-    pub fn fits_cue_widths(&self) -> bool {
-        self.cue_widths == CueWidths::Fitted && self.weights == Weights::LeastSquares
-    }
-
     /// The plain interpolation weights of each axis (x, y, z), as the slice loop evaluates them.
     pub fn axis_tables(&self) -> [&KernelTable; 3] {
         [
@@ -867,82 +870,123 @@ impl Plan {
         Ok(())
     }
 
-    /// The tables of an exponentially cued view chosen on the data ([`CueWidths::Fitted`]):
-    /// the narrowest per-axis widths, from the base width up, whose view estimate (`estimate`:
-    /// the backend's [`Plan::frame_estimate`] over its channels, data-aware through their
-    /// energy profiles) meets the tolerance, else the worst-case widths of
-    /// [`Plan::exponential_widths`], which serve any volume up to the plan's extinction. Each
-    /// step widens by one tap the axis whose widening lowers the estimate most, at most
-    /// [`FITTED_WIDTH_STEPS`] steps. `table(d, w)` builds axis d's least-squares table at
-    /// width w (each backend with its own solver). Returns the tables and their estimate.
-    pub fn fitted_exponential<T: TapValues + Copy>(
+    /// The least-squares tables of an exponentially cued view along `dir` with extinction `r`
+    /// and their estimate (`estimate`: the backend's [`Plan::frame_estimate`] over its
+    /// channels, data-aware through their energy profiles); `table(d, w)` builds axis d's
+    /// table at width w (each backend with its own solver).
+    ///
+    /// - [`CueWidths::WorstCase`]: the widths of [`Plan::exponential_widths`], which serve any
+    ///   volume up to the plan's extinction by the plan's estimate;
+    /// - [`CueWidths::Fitted`]: from the base width up, at most [`FITTED_WIDTH_STEPS`] times the
+    ///   axis whose one more tap lowers the view's estimate most (giving up early when the last
+    ///   step's gain cannot reach the tolerance), else the worst-case widths.
+    ///
+    /// Either way, a view whose own estimate still misses the tolerance is widened the same way
+    /// (any axis, up to 16 taps) until it meets it: the plan's estimate models where a volume's
+    /// energy may lie, and a volume can put more of it where the cue amplifies it (the
+    /// sphere-plane scene at R N = 6 seen along -z missed 1e-3 by 3.8x at the worst-case
+    /// widths, with its view estimate saying so). The caller refuses what still misses
+    /// ([`Plan::check_estimate`]).
+    pub fn exponential_view<T: TapValues + Copy>(
         &self,
         r: f64,
         dir: [f64; 3],
         mut table: impl FnMut(usize, usize) -> Result<T, Error>,
         estimate: impl Fn([&dyn TapValues; 3]) -> f64,
     ) -> Result<([T; 3], f64), Error> {
-        // The worst-case widths of a view beyond the plan's extinction (no reach table) cost a
-        // least-squares solve per width tried: computed only on the fallback then.
-        let planned = if r <= self.max_extinction {
-            Some(self.exponential_widths(r, dir)?)
-        } else {
-            None
-        };
-        let cap = planned.unwrap_or([MAX_WIDTH; 3]);
         let judge = |t: &[T; 3]| estimate([&t[0], &t[1], &t[2]]);
-        let mut widths = [0, 1, 2].map(|d| self.shape.width.min(cap[d]));
-        if Some(widths) != planned {
-            let mut tables = [
-                table(0, widths[0])?,
-                table(1, widths[1])?,
-                table(2, widths[2])?,
-            ];
-            let mut e = judge(&tables);
-            let mut gain = f64::INFINITY;
-            for step in 0..FITTED_WIDTH_STEPS {
+        if self.cue_widths == CueWidths::Fitted {
+            // The worst-case widths of a view beyond the plan's extinction (no reach table)
+            // cost a least-squares solve per width tried: computed only on the fallback then.
+            let planned = if r <= self.max_extinction {
+                Some(self.exponential_widths(r, dir)?)
+            } else {
+                None
+            };
+            let cap = planned.unwrap_or([MAX_WIDTH; 3]);
+            let mut widths = [0, 1, 2].map(|d| self.shape.width.min(cap[d]));
+            if Some(widths) != planned {
+                let mut tables = [
+                    table(0, widths[0])?,
+                    table(1, widths[1])?,
+                    table(2, widths[2])?,
+                ];
+                let mut e = judge(&tables);
+                let shifted = [0, 1, 2].map(|d| r * dir[d] != 0.0);
+                let fit = Widening {
+                    cap,
+                    axes: shifted,
+                    steps: FITTED_WIDTH_STEPS,
+                    give_up: true,
+                };
+                self.widen(&fit, &mut widths, &mut tables, &mut e, &mut table, &judge)?;
                 if e <= self.tolerance {
                     return Ok((tables, e));
                 }
-                // Give up early (each try costs table builds) when the last step's gain,
-                // repeated over the steps left, would not reach the tolerance.
-                let left = (FITTED_WIDTH_STEPS - step) as f64;
-                if e > self.tolerance * libm::pow(gain, left) {
-                    break;
-                }
-                let mut best: Option<(usize, T, f64)> = None;
-                for d in 0..3 {
-                    if widths[d] >= cap[d] || r * dir[d] == 0.0 {
-                        continue;
-                    }
-                    let mut trial = tables;
-                    trial[d] = table(d, widths[d] + 1)?;
-                    let te = judge(&trial);
-                    if best.as_ref().is_none_or(|b| te < b.2) {
-                        best = Some((d, trial[d], te));
-                    }
-                }
-                let Some((d, t, te)) = best else { break };
-                widths[d] += 1;
-                tables[d] = t;
-                gain = e / te;
-                e = te;
-            }
-            if e <= self.tolerance {
-                return Ok((tables, e));
             }
         }
-        let worst = match planned {
-            Some(w) => w,
-            None => self.exponential_widths(r, dir)?,
-        };
-        let tables = [
-            table(0, worst[0])?,
-            table(1, worst[1])?,
-            table(2, worst[2])?,
+        let mut widths = self.exponential_widths(r, dir)?;
+        let mut tables = [
+            table(0, widths[0])?,
+            table(1, widths[1])?,
+            table(2, widths[2])?,
         ];
-        let e = judge(&tables);
+        let mut e = judge(&tables);
+        let more = Widening {
+            cap: [MAX_WIDTH; 3],
+            axes: [true; 3],
+            steps: 3 * MAX_WIDTH,
+            give_up: false,
+        };
+        self.widen(&more, &mut widths, &mut tables, &mut e, &mut table, &judge)?;
         Ok((tables, e))
+    }
+
+    /// Widens `tables` (of `widths`, estimate `e`) one tap at a time on the axis that lowers
+    /// the estimate most, until it meets the tolerance or `how` says stop.
+    fn widen<T: TapValues + Copy>(
+        &self,
+        how: &Widening,
+        widths: &mut [usize; 3],
+        tables: &mut [T; 3],
+        e: &mut f64,
+        table: &mut impl FnMut(usize, usize) -> Result<T, Error>,
+        judge: &impl Fn(&[T; 3]) -> f64,
+    ) -> Result<(), Error> {
+        let mut gain = f64::INFINITY;
+        for step in 0..how.steps {
+            if *e <= self.tolerance {
+                break;
+            }
+            // Each try costs table builds: when the last step's gain, repeated over the steps
+            // left, would not reach the tolerance, stop trying.
+            let left = (how.steps - step) as f64;
+            if how.give_up && *e > self.tolerance * libm::pow(gain, left) {
+                break;
+            }
+            let mut best: Option<(usize, T, f64)> = None;
+            for d in 0..3 {
+                if widths[d] >= how.cap[d] || !how.axes[d] {
+                    continue;
+                }
+                let mut trial = *tables;
+                trial[d] = table(d, widths[d] + 1)?;
+                let te = judge(&trial);
+                if best.as_ref().is_none_or(|b| te < b.2) {
+                    best = Some((d, trial[d], te));
+                }
+            }
+            let Some((d, t, te)) = best else { break };
+            if !how.give_up && te >= *e {
+                // No axis helps: more taps will not either.
+                break;
+            }
+            widths[d] += 1;
+            tables[d] = t;
+            gain = *e / te;
+            *e = te;
+        }
+        Ok(())
     }
 
     /// The widths per axis of an exponentially cued view along `dir` with extinction `r`.

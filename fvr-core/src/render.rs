@@ -16,7 +16,7 @@ use crate::fixed::{CQ31, Q15, Q31};
 use crate::image::{synthesize, synthesize_as, workspace_len_as, PixelOps};
 use crate::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
 use crate::kernel::view::{ComplexTable, TapValues};
-use crate::plan::Plan;
+use crate::plan::{Plan, Weights};
 pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
 use crate::sample::Sample;
 use crate::slice::{extract, extract_fixed, jet_size, AxisKernel, Jet, JetAxis, JetView, Weight};
@@ -258,9 +258,10 @@ fn f32_plain(job: &mut Channels, plan: &Plan, light: Lit, dir: [f64; 3]) -> Resu
 
 /// The per-axis tables of an exponentially cued f32 view of `spectra` (channels of one plan)
 /// along `dir` (unit) with extinction `r`, and the view's data-aware estimate
-/// ([`view_estimate`]): fitted to the data when the plan asks for it
-/// ([`Plan::fits_cue_widths`]), else the plan's worst-case widths. A view beyond the plan's
-/// extinction is refused when its estimate misses the tolerance.
+/// ([`view_estimate`]). Least-squares weights: [`Plan::exponential_view`] (worst-case or
+/// fitted widths, widened while the view's own estimate misses), and a view that still misses
+/// is refused. The kernel's own weights have one width: a view beyond the plan's extinction is
+/// refused when its estimate misses.
 pub fn exponential_tables<'s, 'a: 's>(
     spectra: impl IntoIterator<Item = &'s Spectrum<'a>> + Clone,
     plan: &Plan,
@@ -269,20 +270,20 @@ pub fn exponential_tables<'s, 'a: 's>(
 ) -> Result<([ComplexTable; 3], f64), Error> {
     let cue = DepthCue::Exponential { extinction: r };
     let judge = |t: [&dyn TapValues; 3]| view_estimate(spectra.clone(), &cue, dir, Some(t));
-    let (axes, estimate) = if plan.fits_cue_widths() {
-        plan.fitted_exponential(
+    if plan.weights() == Weights::LeastSquares {
+        let (axes, estimate) = plan.exponential_view(
             r,
             dir,
             |d, w| plan.least_squares_table(d, w, r * dir[d]),
             judge,
-        )?
-    } else {
-        let fit_target = plan.fit_target();
-        let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
-        let axes = [axes[0]?, axes[1]?, axes[2]?];
-        let e = judge([&axes[0], &axes[1], &axes[2]]);
-        (axes, e)
-    };
+        )?;
+        plan.check_estimate(estimate)?;
+        return Ok((axes, estimate));
+    }
+    let fit_target = plan.fit_target();
+    let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+    let axes = [axes[0]?, axes[1]?, axes[2]?];
+    let estimate = judge([&axes[0], &axes[1], &axes[2]]);
     if r > plan.max_extinction() {
         plan.check_estimate(estimate)?;
     }

@@ -606,15 +606,9 @@ fn build_job(
                 let mut table = |d: usize, w: usize| {
                     crate::lsq::cached(cache, plan, w, d)?.table(r * dir[d], degree, fit_target)
                 };
-                let (axes, e) = if plan.fits_cue_widths() {
-                    plan.fitted_exponential(r, dir, &mut table, estimate_of)?
-                } else {
-                    let w = plan.exponential_widths(r, dir)?;
-                    let axes = [table(0, w[0])?, table(1, w[1])?, table(2, w[2])?];
-                    let e = estimate_of([&axes[0], &axes[1], &axes[2]]);
-                    (axes, e)
-                };
+                let (axes, e) = plan.exponential_view(r, dir, &mut table, estimate_of)?;
                 kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
+                plan.check_estimate(e)?;
                 (Kernels::Cue(Box::new(axes)), e)
             } else {
                 let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
