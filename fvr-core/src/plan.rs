@@ -106,6 +106,18 @@ struct Widening {
     give_up: bool,
 }
 
+/// The three axes' tables at `widths`, built by `table(d, w)`.
+fn tables_at<T>(
+    table: &mut impl FnMut(usize, usize) -> Result<T, Error>,
+    widths: [usize; 3],
+) -> Result<[T; 3], Error> {
+    Ok([
+        table(0, widths[0])?,
+        table(1, widths[1])?,
+        table(2, widths[2])?,
+    ])
+}
+
 /// What the caller asks of the planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanRequest {
@@ -681,6 +693,17 @@ impl Plan {
         Ok(())
     }
 
+    /// [`Plan::check_estimate`] for an exponentially cued view with extinction `r`: every
+    /// view with least-squares weights (widened by [`Plan::exponential_view`] until its own
+    /// estimate meets the tolerance, so one that still misses cannot), and with the kernel's own
+    /// weights (one width) a view beyond the plan's extinction.
+    pub fn check_exponential_view(&self, r: f64, estimate: f64) -> Result<(), Error> {
+        if self.weights == Weights::LeastSquares || r > self.max_extinction {
+            self.check_estimate(estimate)?;
+        }
+        Ok(())
+    }
+
     /// The jet axes of a view along `dir` (linear and Taylor cues): the jet variable e stands
     /// for `scale * t`, `t = V.x`, so axis d carries `exp(e scale V_d x_d)`, `len` orders.
     pub fn jet_axes(
@@ -895,27 +918,22 @@ impl Plan {
         estimate: impl Fn([&dyn TapValues; 3]) -> f64,
     ) -> Result<([T; 3], f64), Error> {
         let judge = |t: &[T; 3]| estimate([&t[0], &t[1], &t[2]]);
+        // The worst-case widths of a view beyond the plan's extinction (no reach table) cost a
+        // least-squares solve per width tried: fitted views compute them only on the fallback.
+        let planned = if r <= self.max_extinction || self.cue_widths == CueWidths::WorstCase {
+            Some(self.exponential_widths(r, dir)?)
+        } else {
+            None
+        };
         if self.cue_widths == CueWidths::Fitted {
-            // The worst-case widths of a view beyond the plan's extinction (no reach table)
-            // cost a least-squares solve per width tried: computed only on the fallback then.
-            let planned = if r <= self.max_extinction {
-                Some(self.exponential_widths(r, dir)?)
-            } else {
-                None
-            };
             let cap = planned.unwrap_or([MAX_WIDTH; 3]);
             let mut widths = [0, 1, 2].map(|d| self.shape.width.min(cap[d]));
             if Some(widths) != planned {
-                let mut tables = [
-                    table(0, widths[0])?,
-                    table(1, widths[1])?,
-                    table(2, widths[2])?,
-                ];
+                let mut tables = tables_at(&mut table, widths)?;
                 let mut e = judge(&tables);
-                let shifted = [0, 1, 2].map(|d| r * dir[d] != 0.0);
                 let fit = Widening {
                     cap,
-                    axes: shifted,
+                    axes: [0, 1, 2].map(|d| r * dir[d] != 0.0),
                     steps: FITTED_WIDTH_STEPS,
                     give_up: true,
                 };
@@ -925,12 +943,11 @@ impl Plan {
                 }
             }
         }
-        let mut widths = self.exponential_widths(r, dir)?;
-        let mut tables = [
-            table(0, widths[0])?,
-            table(1, widths[1])?,
-            table(2, widths[2])?,
-        ];
+        let mut widths = match planned {
+            Some(w) => w,
+            None => self.exponential_widths(r, dir)?,
+        };
+        let mut tables = tables_at(&mut table, widths)?;
         let mut e = judge(&tables);
         let more = Widening {
             cap: [MAX_WIDTH; 3],

@@ -270,23 +270,21 @@ pub fn exponential_tables<'s, 'a: 's>(
 ) -> Result<([ComplexTable; 3], f64), Error> {
     let cue = DepthCue::Exponential { extinction: r };
     let judge = |t: [&dyn TapValues; 3]| view_estimate(spectra.clone(), &cue, dir, Some(t));
-    if plan.weights() == Weights::LeastSquares {
-        let (axes, estimate) = plan.exponential_view(
+    let (axes, estimate) = if plan.weights() == Weights::LeastSquares {
+        plan.exponential_view(
             r,
             dir,
             |d, w| plan.least_squares_table(d, w, r * dir[d]),
             judge,
-        )?;
-        plan.check_estimate(estimate)?;
-        return Ok((axes, estimate));
-    }
-    let fit_target = plan.fit_target();
-    let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
-    let axes = [axes[0]?, axes[1]?, axes[2]?];
-    let estimate = judge([&axes[0], &axes[1], &axes[2]]);
-    if r > plan.max_extinction() {
-        plan.check_estimate(estimate)?;
-    }
+        )?
+    } else {
+        let fit_target = plan.fit_target();
+        let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
+        let axes = [axes[0]?, axes[1]?, axes[2]?];
+        let e = judge([&axes[0], &axes[1], &axes[2]]);
+        (axes, e)
+    };
+    plan.check_exponential_view(r, estimate)?;
     Ok((axes, estimate))
 }
 

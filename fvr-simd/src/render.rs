@@ -598,8 +598,8 @@ fn build_job(
     let (kernels, shade, jet_light) = match cue {
         DepthCue::None => (Kernels::Plain, shading(0.0), None),
         DepthCue::Exponential { extinction: r } => {
-            // The view's own data-aware estimate from the tables it renders with (fvr-core's
-            // rule: a view beyond the plan's extinction is refused when it misses).
+            // The view's own data-aware estimate from the tables it renders with, judged by
+            // fvr-core's rule (`Plan::check_exponential_view`).
             let estimate_of = |t: [&dyn TapValues; 3]| view_estimate(spectra, &cue, dir, Some(t));
             let (kernels, view) = if plan.weights() == Weights::LeastSquares {
                 let degree = plan.table().degree();
@@ -608,7 +608,6 @@ fn build_job(
                 };
                 let (axes, e) = plan.exponential_view(r, dir, &mut table, estimate_of)?;
                 kernel_width = axes.iter().map(|a| a.width()).max().unwrap_or(kernel_width);
-                plan.check_estimate(e)?;
                 (Kernels::Cue(Box::new(axes)), e)
             } else {
                 let axes = [0, 1, 2].map(|d| plan.exponential_table(d, r * dir[d], fit_target));
@@ -618,9 +617,7 @@ fn build_job(
                 (Kernels::Tables(Box::new(axes)), e)
             };
             estimate = view;
-            if r > plan.max_extinction() {
-                plan.check_estimate(estimate)?;
-            }
+            plan.check_exponential_view(r, estimate)?;
             (kernels, shading(r), None)
         }
         DepthCue::ExponentialConvolved {
