@@ -22,17 +22,18 @@ label = sys.argv[1]
 d = json.load(sys.stdin)
 g = lambda x: "-" if x is None else "%.2g" % x
 for r in d["results"]:
-    print("| %s | %s | %s | %s | %g | %d (%.1f) | %s | %.3f | %.3f | %.1f |" % (
+    print("| %s | %s | %s | %s | %g | %d (%.1f) | %s | %.3f | %.3f | %.3f | %.1f |" % (
         label, r.get("precision", "f32"), r["backend"], r["threads"], r["sigma"],
         r["view_kernel_width"], r["view_kernel_width_mean"],
-        g(r["error"]), r["ms_per_view"], r["ms_per_view_min"], r["prepare_ms"]))
+        g(r["error"]), r["ms_per_view"], r["ms_per_view_min"], r["batch_ms_per_view"],
+        r["prepare_ms"]))
 ' "$label"
 }
 
 header() {
     echo
-    echo "| case | precision | backend | threads | sigma | w view 0 (mean) | error vs exact | ms/view median | ms/view min | prepare ms |"
-    echo "|---|---|---|---|---|---|---|---|---|---|"
+    echo "| case | precision | backend | threads | sigma | w view 0 (mean) | error vs exact | ms/view median | ms/view min | batch ms/view | prepare ms |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|"
 }
 
 if [[ $section == all || $section == speed ]]; then
@@ -40,6 +41,8 @@ if [[ $section == all || $section == speed ]]; then
     header
     row "plain, eps 3e-4" --phantom blobs:128 --views 64 --tolerance 3e-4 --sweep-threads 1,2
     row "plain, eps 1e-6" --phantom blobs:128 --views 64 --tolerance 1e-6 --sweep-threads 1,2
+    row "plain, eps 1e-6, width fitted to the volume" --phantom blobs:128 --views 64 \
+        --tolerance 1e-6 --widths fitted --sweep-threads 1,2
     row "exp R N = 2, eps 1e-6" --phantom blobs:128 --views 64 --tolerance 1e-6 \
         --cue exp --extinction 0.015625 --threads 2
     row "plain, eps 3e-4" --phantom blobs:128 --views 16 --tolerance 3e-4 --backend core

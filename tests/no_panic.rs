@@ -1,5 +1,6 @@
 //! Hostile arguments to every public entry point of fvr-core: each call returns an error or a
-//! valid result (a finite image, a finite estimate), and never panics.
+//! valid result (a finite image, a finite estimate), and never panics. fvr-simd's renderer
+//! gets the same frames, one at a time and as batches, and must reach fvr-core's outcome.
 //!
 //! Property tests (proptest, with shrinking) over random dims (0, small, huge enough that their
 //! product overflows), tolerances and sigmas (0, negative, NaN, inf, tiny), views (zero,
@@ -10,6 +11,7 @@
 
 use fvr_core::colour::{ControlPoint, TransferFunction, MAX_POINTS};
 use fvr_core::cue::paper_normalise;
+use fvr_core::error::Buffer;
 use fvr_core::plan::{CueWidths, Weights};
 use fvr_core::raycast::{Integration, Interpolation, Opacity, RayCast};
 use fvr_core::{
@@ -281,6 +283,26 @@ fn plans() -> &'static [Plan] {
                 ..PlanRequest::tolerance(1e-7)
             },
         );
+        // A kernel fitted to one volume's energy profile (a blob in the middle): the random
+        // volumes rendered with it are mostly not that volume, so their plain views are judged.
+        let dims = [10, 9, 8];
+        let blob: Vec<f32> = (0..dims[0] * dims[1] * dims[2])
+            .map(|i| {
+                let (x, y, z) = (i % 10, (i / 10) % 9, i / 90);
+                let r2 = [(x, 4.5), (y, 4.0), (z, 3.5)]
+                    .iter()
+                    .map(|&(c, m)| (c as f32 - m).powi(2))
+                    .sum::<f32>();
+                (-r2 / 4.0).exp()
+            })
+            .collect();
+        add(
+            dims,
+            PlanRequest {
+                profile: fvr_core::prepare::energy_profile(&blob, dims, 0.0).unwrap(),
+                ..PlanRequest::tolerance(1e-4)
+            },
+        );
         out
     })
 }
@@ -366,7 +388,38 @@ fn render_case(spectrum: &Spectrum, f: &FrameCase) -> Result<(), TestCaseError> 
         .min(1 << 22);
     let mut image = vec![0.0f32; length(pixels, f.image_len)];
     let mut ws = vec![Complex32::new(0.0, 0.0); length(ws_needed, f.workspace_len)];
-    match render(spectrum, &f.frame, &mut image, &mut ws) {
+    let core = render(spectrum, &f.frame, &mut image, &mut ws);
+    // fvr-simd on the same frame and image buffer (it keeps its own workspaces): an error or
+    // a finite image, and the same outcome as fvr-core's unless fvr-core's workspace was short.
+    let threads = 1 + (f.workspace_len % 2) as usize;
+    let mut simd_image = vec![0.0f32; image.len()];
+    let simd = fvr_simd::Renderer::new(spectrum, threads)
+        .and_then(|mut r| r.render_frame(&f.frame, &mut simd_image));
+    match (&core, &simd) {
+        (_, Ok(_)) => check_image(&simd_image, size),
+        (
+            Err(Error::BufferSize {
+                buffer: Buffer::Workspace,
+                ..
+            }),
+            Err(_),
+        ) => {}
+        (Ok(_), Err(e)) => prop_assert!(false, "fvr-core rendered, fvr-simd refused: {e:?}"),
+        (Err(_), Err(_)) => {}
+    }
+    if let (Err(e), Ok(_)) = (&core, &simd) {
+        prop_assert!(
+            matches!(
+                e,
+                Error::BufferSize {
+                    buffer: Buffer::Workspace,
+                    ..
+                }
+            ),
+            "fvr-simd rendered, fvr-core refused: {e:?}"
+        );
+    }
+    match core {
         Err(_) => {}
         Ok(report) => {
             check_image(&image, size);
@@ -408,6 +461,25 @@ proptest! {
         );
         for f in &frames {
             render_case(&spectrum, f)?;
+        }
+        // The frames as one fvr-simd batch, each image sized as its case says: an error, or
+        // every image finite and what the frame renders alone.
+        let pixels = |f: &FrameCase| {
+            let n = f.frame.size.width.saturating_mul(f.frame.size.height).min(1 << 22);
+            length(n, f.image_len)
+        };
+        let mut imgs: Vec<Vec<f32>> = frames.iter().map(|f| vec![0.0f32; pixels(f)]).collect();
+        let mut refs: Vec<&mut [f32]> = imgs.iter_mut().map(|i| &mut i[..]).collect();
+        let batch: Vec<Frame> = frames.iter().map(|f| f.frame).collect();
+        let mut r = fvr_simd::Renderer::new(&spectrum, 2).unwrap();
+        if let Ok(reports) = r.render_batch(&batch, &mut refs) {
+            prop_assert_eq!(reports.len(), batch.len());
+            for (f, img) in batch.iter().zip(&imgs) {
+                check_image(img, f.size);
+                let mut alone = vec![0.0f32; img.len()];
+                r.render_frame(f, &mut alone).unwrap();
+                prop_assert!(alone == *img, "batch image differs from the frame alone");
+            }
         }
     }
 

@@ -671,3 +671,162 @@ fn threaded_ray_caster_is_core_bitwise() {
         Err(Error::BufferSize { .. })
     ));
 }
+
+/// `Renderer::render_batch`: every frame of a mixed batch (plain, exponential, linear and
+/// Taylor cues, shading, sizes that differ from frame to frame, two channels) is what
+/// `render_channels` makes of it alone, bit for bit, on 1, 2 and 3 threads; plain and
+/// exponential frames meet the tolerance against the exact model; bad batches are errors
+/// that touch no image, and a frame the plan cannot render fails the batch.
+#[test]
+fn batch_renders_each_frame_as_alone() {
+    use fvr_core::{DepthCue, Frame, Light};
+    let dims = [26, 24, 28];
+    let red = sample_blobs(dims, &random_blobs(dims, 5, 61));
+    let blue = sphere_and_slab(dims);
+    let eps = 1e-4;
+    let r = 2.0 / 28.0;
+    let req = PlanRequest {
+        max_extinction: r,
+        ..PlanRequest::tolerance(eps)
+    };
+    let plan = Plan::new(dims, &req).unwrap();
+    let specs = [&red, &blue].map(|v| fvr_simd::prepare(&plan, v, Background::Value(0.0), 2));
+    let [Ok(s0), Ok(s1)] = specs else {
+        panic!("prepare failed")
+    };
+    let channels = || [s0.spectrum().unwrap(), s1.spectrum().unwrap()];
+    let light = Light {
+        direction: [-0.2, 0.9, 0.4],
+        ambient: 0.3,
+        diffuse: 0.8,
+    };
+    let cues = [
+        DepthCue::None,
+        DepthCue::Exponential { extinction: r },
+        DepthCue::Linear {
+            average: 1.0,
+            slope: -r,
+        },
+        DepthCue::Taylor {
+            extinction: r,
+            order: 2,
+        },
+    ];
+    let mut frames = Vec::new();
+    for (i, view) in test_views(3, 29).into_iter().enumerate() {
+        let full = covering_size(&view, dims);
+        let size = if i % 3 == 1 {
+            ImageSize {
+                width: 17,
+                height: 13,
+            }
+        } else {
+            full
+        };
+        frames.push(Frame {
+            view,
+            size,
+            cue: cues[i % cues.len()],
+            light: (i % 5 == 2).then_some(light),
+        });
+    }
+    assert!(frames.len() >= 8, "{} frames", frames.len());
+    let len = |f: &Frame| 2 * f.size.width * f.size.height;
+    // Each frame alone, on one thread.
+    let mut alone = fvr_simd::Renderer::channels(channels(), 1).unwrap();
+    let mut want = Vec::new();
+    for f in &frames {
+        let n = f.size.width * f.size.height;
+        let mut img = vec![0.0f32; 2 * n];
+        let (a, b) = img.split_at_mut(n);
+        let rep = alone.render_channels(f, &mut [a, b]).unwrap();
+        want.push((img, rep));
+    }
+    // Plain and exponential frames against the exact model, per channel.
+    let mut checked = 0;
+    for (f, (img, rep)) in frames.iter().zip(&want) {
+        let rr = match (f.cue, f.light) {
+            (DepthCue::None, None) => 0.0,
+            (DepthCue::Exponential { extinction }, None) => extinction,
+            _ => continue,
+        };
+        let n = f.size.width * f.size.height;
+        for (c, v) in [&red, &blue].iter().enumerate() {
+            let exact = exact_image_weighted(v, dims, &rep.camera, 0.0, |t| (-rr * t).exp());
+            let e = rel_l2(&img[c * n..][..n], &exact);
+            assert!(
+                e <= eps,
+                "{:?} {:?} channel {c}: {e:.2e}",
+                f.view.direction,
+                f.cue
+            );
+            checked += 1;
+        }
+    }
+    assert!(
+        checked >= 4,
+        "{checked} images checked against the exact model"
+    );
+    // An extinction so far past the plan's that exp(-R t) leaves f32 in front of the centre:
+    // fvr-core's error, from fvr-simd too (it used to return a NaN image as a result).
+    let mut overflow = frames[4];
+    overflow.cue = DepthCue::Exponential { extinction: 60.0 };
+    let n = overflow.size.width * overflow.size.height;
+    let mut img = vec![0.0f32; 2 * n];
+    let (a, b) = img.split_at_mut(n);
+    let got = alone.render_channels(&overflow, &mut [a, b]).unwrap_err();
+    let (s0c, s1c) = (s0.spectrum().unwrap(), s1.spectrum().unwrap());
+    let mem = plan.memory_for_view(&overflow.view, overflow.size).unwrap();
+    let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
+    let mut core_imgs = vec![0.0f32; 2 * n];
+    let (a, b) = core_imgs.split_at_mut(n);
+    let want_err =
+        fvr_core::render_channels(&[&s0c, &s1c], &overflow, &mut [a, b], &mut ws).unwrap_err();
+    assert_eq!(got, want_err);
+    for threads in [1, 2, 3] {
+        let mut rd = fvr_simd::Renderer::channels(channels(), threads).unwrap();
+        for round in 0..2 {
+            let mut imgs: Vec<Vec<f32>> = frames.iter().map(|f| vec![f32::NAN; len(f)]).collect();
+            let mut refs: Vec<&mut [f32]> = imgs.iter_mut().map(|i| &mut i[..]).collect();
+            let reps = rd.render_batch(&frames, &mut refs).unwrap();
+            assert_eq!(reps.len(), frames.len());
+            for (i, ((img, rep), (w, wrep))) in imgs.iter().zip(&reps).zip(&want).enumerate() {
+                assert_eq!(
+                    rep, wrep,
+                    "threads {threads} round {round} frame {i}: report"
+                );
+                assert!(
+                    img.iter().zip(w).all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "threads {threads} round {round} frame {i}: image differs"
+                );
+            }
+        }
+        // Bad batches: nothing is rendered, every image keeps its contents.
+        let mut imgs: Vec<Vec<f32>> = frames.iter().map(|f| vec![7.0f32; len(f)]).collect();
+        imgs[3].truncate(len(&frames[3]) - 1);
+        let mut refs: Vec<&mut [f32]> = imgs.iter_mut().map(|i| &mut i[..]).collect();
+        assert!(matches!(
+            rd.render_batch(&frames, &mut refs),
+            Err(Error::BufferSize {
+                buffer: Buffer::Image,
+                ..
+            })
+        ));
+        assert!(matches!(
+            rd.render_batch(&frames[..2], &mut refs),
+            Err(Error::BufferSize {
+                buffer: Buffer::Image,
+                ..
+            })
+        ));
+        assert!(imgs.iter().all(|i| i.iter().all(|&v| v == 7.0)));
+        // A frame beyond the plan's extinction and reach fails the whole batch.
+        let mut bad = frames.clone();
+        bad[4].cue = DepthCue::Exponential { extinction: 60.0 };
+        let mut imgs: Vec<Vec<f32>> = bad.iter().map(|f| vec![0.0f32; len(f)]).collect();
+        let mut refs: Vec<&mut [f32]> = imgs.iter_mut().map(|i| &mut i[..]).collect();
+        let err = rd.render_batch(&bad, &mut refs).unwrap_err();
+        assert!(matches!(err, Error::ImageOverflow { .. }), "{err:?}");
+        assert!(rd.render_batch(&[], &mut []).unwrap().is_empty());
+    }
+}

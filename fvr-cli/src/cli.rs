@@ -224,12 +224,17 @@ pub struct RenderOpts {
     /// Accept the most accurate plan when the tolerance cannot be reached
     #[arg(long)]
     pub best_effort: bool,
+    /// The plan's kernel width: worst-case (the tolerance holds for any volume of these
+    /// dimensions), or fitted to this volume's energy profile (fewer taps when its energy
+    /// stays off the box faces; every plain view is then checked against its own data-aware
+    /// estimate and refused if it misses)
+    #[arg(long, value_enum, default_value_t = WidthsArg::WorstCase)]
+    pub widths: WidthsArg,
     /// Kernel widths of exponentially cued views: worst-case (the same for every volume, so
     /// the tolerance holds whatever the data), or fitted per view to this volume's data-aware
-    /// estimate (fewer taps when its energy stays off the box faces; plain views keep their
-    /// width)
-    #[arg(long, value_enum, default_value_t = CueWidthsArg::WorstCase)]
-    pub cue_widths: CueWidthsArg,
+    /// estimate (fewer taps when its energy stays off the box faces)
+    #[arg(long, value_enum, default_value_t = WidthsArg::WorstCase)]
+    pub cue_widths: WidthsArg,
     /// Constant background split off before the transform and added back exactly (DESIGN
     /// section 2): auto = the median of the border voxels
     #[arg(long, value_name = "auto|VALUE", default_value = "auto", value_parser = parse_background,
@@ -527,7 +532,7 @@ pub enum KernelArg {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum CueWidthsArg {
+pub enum WidthsArg {
     WorstCase,
     Fitted,
 }

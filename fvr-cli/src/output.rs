@@ -99,16 +99,16 @@ pub fn check_window(w: Option<[f64; 2]>) -> Result<(), Failure> {
 
 /// The image as written: grey (one sample per pixel) or RGB interleaved (three, `(H, W, 3)`),
 /// from one rendered image per spectrum (`n` pixels each). Returns the channels and samples.
-pub fn compose(
+pub fn compose<I: AsRef<[f32]>>(
     channels: Option<&Channels>,
-    images: &[Vec<f32>],
+    images: &[I],
     n: usize,
 ) -> Result<(usize, Vec<f32>), Failure> {
     match channels {
-        None => Ok((1, images[0][..n].to_vec())),
+        None => Ok((1, images[0].as_ref()[..n].to_vec())),
         Some(ch) => {
             let mut rgb = buffer(3 * n, 0.0f32, "RGB image")?;
-            let views: Vec<&[f32]> = images.iter().map(|i| &i[..n]).collect();
+            let views: Vec<&[f32]> = images.iter().map(|i| &i.as_ref()[..n]).collect();
             interleave(ch, &views, &mut rgb).map_err(|e| Failure::core("colour", e))?;
             Ok((3, rgb))
         }

@@ -5,8 +5,8 @@
 //! with one line naming the problem. Nothing here writes a file.
 
 use crate::cli::{
-    Backend, BackgroundArg, CueWidthsArg, EndianArg, InputArgs, KernelArg, Phantom, PlannedOpts,
-    RenderOpts, Scene, SpacingArg,
+    Backend, BackgroundArg, EndianArg, InputArgs, KernelArg, Phantom, PlannedOpts, RenderOpts,
+    Scene, SpacingArg, WidthsArg,
 };
 use crate::colour::{self, Emission};
 use crate::failure::{buffer, Failure};
@@ -316,8 +316,8 @@ pub fn plan_request(opts: &RenderOpts, look: &Look) -> Result<PlanRequest, Failu
         best_effort: opts.best_effort,
         max_extinction: look.plan_extinction(),
         cue_widths: match opts.cue_widths {
-            CueWidthsArg::WorstCase => CueWidths::WorstCase,
-            CueWidthsArg::Fitted => CueWidths::Fitted,
+            WidthsArg::WorstCase => CueWidths::WorstCase,
+            WidthsArg::Fitted => CueWidths::Fitted,
         },
         ..PlanRequest::default()
     })
@@ -349,6 +349,54 @@ pub fn check_fixed(precision: Precision, look: &Look) -> Result<(), Failure> {
 /// roundoff floor), with errors in terms of the command line.
 pub fn plan(dims: [usize; 3], req: &PlanRequest, precision: Precision) -> Result<Plan, Failure> {
     Plan::new_as(dims, req, precision).map_err(|e| plan_failure(dims, req, precision, e))
+}
+
+/// The energy profile of `volume` about the background prepare will split off: what
+/// `--widths fitted` plans the kernel for.
+pub fn volume_profile(
+    volume: &[f32],
+    dims: [usize; 3],
+    background: BackgroundArg,
+) -> Result<Option<fvr_core::EnergyProfile>, Failure> {
+    let c = match background {
+        BackgroundArg::Value(c) => c,
+        BackgroundArg::Auto => border_median(volume, dims),
+    };
+    fvr_core::prepare::energy_profile(volume, dims, c)
+        .map_err(|e| Failure::core("--widths fitted", e))
+}
+
+/// The plan `--widths` asks for over the emission `volumes` (one per spectrum): worst-case, or
+/// fitted to each volume's energy profile about its background (`--background`), keeping the
+/// widest of the per-volume kernels so that every channel meets the tolerance (each plain view
+/// is checked against its spectra's own profiles anyway).
+pub fn plan_for_volumes(
+    dims: [usize; 3],
+    req: &PlanRequest,
+    precision: Precision,
+    widths: WidthsArg,
+    volumes: &[Vec<f32>],
+    background: BackgroundArg,
+) -> Result<Plan, Failure> {
+    if widths == WidthsArg::WorstCase {
+        return plan(dims, req, precision);
+    }
+    let mut best: Option<Plan> = None;
+    for v in volumes {
+        let profile = volume_profile(v, dims, background)?;
+        let fitted = PlanRequest { profile, ..*req };
+        let p = plan(dims, &fitted, precision)?;
+        if best
+            .as_ref()
+            .is_none_or(|b| p.kernel().width > b.kernel().width)
+        {
+            best = Some(p);
+        }
+    }
+    match best {
+        Some(p) => Ok(p),
+        None => plan(dims, req, precision),
+    }
 }
 
 /// A planner error in terms of the command line.
@@ -704,6 +752,43 @@ impl<'a> Engine<'a> {
         }
     }
 
+    /// Spectra (channels) rendered per frame.
+    pub fn channels(&self) -> usize {
+        match self {
+            Engine::Core { spectra, .. } | Engine::Simd { spectra, .. } => spectra.len(),
+            Engine::Q31(f) => f.spectra.len(),
+            Engine::Q15(f) => f.spectra.len(),
+        }
+    }
+
+    /// Renders `frames` into `images` (image i: frame i of every spectrum, channel c at offset
+    /// `c * width * height`). fvr-simd renders them as one batch, each view whole on one of
+    /// its threads (`Renderer::render_batch`); the single-thread engines one after the other.
+    pub fn render_batch(
+        &mut self,
+        frames: &[Frame],
+        images: &mut [&mut [f32]],
+    ) -> Result<Vec<FrameReport>, Error> {
+        if let Engine::Simd { renderer, .. } = self {
+            return renderer.render_batch(frames, images);
+        }
+        if images.len() != frames.len() {
+            return Err(Error::BufferSize {
+                buffer: fvr_core::error::Buffer::Image,
+                needed: frames.len(),
+                got: images.len(),
+            });
+        }
+        let channels = self.channels();
+        let mut reports = Vec::with_capacity(frames.len());
+        for (f, img) in frames.iter().zip(images.iter_mut()) {
+            let n = (f.size.width * f.size.height).max(1);
+            let mut views: Vec<&mut [f32]> = img.chunks_mut(n).take(channels).collect();
+            reports.push(self.render(f, &mut views)?);
+        }
+        Ok(reports)
+    }
+
     /// Renders `frame` of every spectrum into `views` (f32 pixels, one image per spectrum).
     pub fn render(
         &mut self,
@@ -733,7 +818,39 @@ pub fn render_frame(
     engine: &mut Engine,
 ) -> Result<FrameReport, Failure> {
     let mut views: Vec<&mut [f32]> = images.iter_mut().map(|i| i.as_mut_slice()).collect();
-    let report = engine.render(frame, &mut views).map_err(|e| match e {
+    let report = engine
+        .render(frame, &mut views)
+        .map_err(|e| render_failure(e, frame))?;
+    let dims = engine.dims();
+    finish_frame(frame, look, &report, dims, &mut views)?;
+    Ok(report)
+}
+
+/// Renders `frames` as one batch ([`Engine::render_batch`]) into `images` (image i: frame i
+/// of every spectrum, channel c at offset `c * width * height`), then applies `--normalise`
+/// to each, as [`render_frame`] does for one frame.
+pub fn render_frames(
+    frames: &[Frame],
+    look: &Look,
+    images: &mut [Vec<f32>],
+    engine: &mut Engine,
+) -> Result<Vec<FrameReport>, Failure> {
+    let mut views: Vec<&mut [f32]> = images.iter_mut().map(|i| i.as_mut_slice()).collect();
+    let reports = engine
+        .render_batch(frames, &mut views)
+        .map_err(|e| render_failure(e, &frames[0]))?;
+    let (dims, channels) = (engine.dims(), engine.channels());
+    for ((frame, report), image) in frames.iter().zip(&reports).zip(views.iter_mut()) {
+        let n = (frame.size.width * frame.size.height).max(1);
+        let mut chans: Vec<&mut [f32]> = image.chunks_mut(n).take(channels).collect();
+        finish_frame(frame, look, report, dims, &mut chans)?;
+    }
+    Ok(reports)
+}
+
+/// The CLI's line for a render error of `frame` (its cue names the option to change).
+fn render_failure(e: Error, frame: &Frame) -> Failure {
+    match e {
         Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
             "--extinction {}: this view's estimated error {best:.1e} misses --tolerance \
              {requested:e}; lower R, raise the tolerance, or pass --best-effort",
@@ -745,25 +862,32 @@ pub fn render_frame(
             frame.cue.extinction()
         )),
         e => Failure::core("render", e),
-    })?;
+    }
+}
+
+/// `--normalise` on the rendered channel `images` of `frame`, and the check that every pixel
+/// is finite.
+fn finish_frame(
+    frame: &Frame,
+    look: &Look,
+    report: &FrameReport,
+    dims: [usize; 3],
+    images: &mut [&mut [f32]],
+) -> Result<(), Failure> {
+    let n = frame.size.width * frame.size.height;
     if let Some(r) = look.normalise {
-        let dims = engine.dims();
         for image in images.iter_mut() {
-            fvr_core::cue::paper_normalise(&report.camera, dims, r, image)
+            fvr_core::cue::paper_normalise(&report.camera, dims, r, &mut image[..n])
                 .map_err(|e| Failure::core("--normalise", e))?;
         }
     }
-    if images.iter().any(|i| {
-        i[..frame.size.width * frame.size.height]
-            .iter()
-            .any(|v| !v.is_finite())
-    }) {
+    if images.iter().any(|i| i[..n].iter().any(|v| !v.is_finite())) {
         return Err(Failure::usage(format!(
             "--extinction {}: the image does not fit in f32; lower R",
             frame.cue.extinction()
         )));
     }
-    Ok(report)
+    Ok(())
 }
 
 /// The median of the border voxels (every index at 0 or n-1), the mean of the two middle ones

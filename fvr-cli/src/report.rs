@@ -67,6 +67,9 @@ pub struct PlanReport {
     pub tolerance: f64,
     /// The strongest exponential cue (R per voxel) the kernel was chosen for.
     pub max_extinction: f64,
+    /// `worst-case` (the kernel meets the tolerance for any volume of these dims) or `fitted`
+    /// (for this volume's energy profile, `--widths fitted`).
+    pub widths: &'static str,
     /// The background split off (None before prepare; the first spectrum's for colour).
     pub background: Option<f32>,
     pub background_from: &'static str,
@@ -88,6 +91,11 @@ impl PlanReport {
             roundoff_error: e.roundoff,
             tolerance: plan.tolerance(),
             max_extinction: plan.max_extinction(),
+            widths: if plan.profile().is_some() {
+                "fitted"
+            } else {
+                "worst-case"
+            },
             background,
             background_from: if given {
                 "--background"
@@ -518,8 +526,17 @@ fn plan_lines(out: &mut String, p: &PlanReport) {
         out,
         "",
         format!(
-            "estimated error {:.1e} (kernel {:.1e}, {} roundoff {:.1e}; tolerance {:.0e})",
-            p.estimated_error, p.kernel_error, p.precision, p.roundoff_error, p.tolerance
+            "estimated error {:.1e} (kernel {:.1e}, {} roundoff {:.1e}; tolerance {:.0e}){}",
+            p.estimated_error,
+            p.kernel_error,
+            p.precision,
+            p.roundoff_error,
+            p.tolerance,
+            if p.widths == "fitted" {
+                "; width fitted to this volume's energy profile"
+            } else {
+                ""
+            }
         ),
     );
 }

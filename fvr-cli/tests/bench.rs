@@ -56,6 +56,7 @@ fn bench_json_has_the_figures() {
             "{r}"
         );
         assert!(r["ms_per_view"].as_f64().unwrap() > 0.0);
+        assert!(r["batch_ms_per_view"].as_f64().unwrap() > 0.0, "{r}");
         assert!(r["prepare_ms"].as_f64().unwrap() > 0.0);
         assert_eq!(r["reference_points"].as_u64().unwrap(), 300);
     }
@@ -248,4 +249,62 @@ fn bench_fits_cue_widths_on_request() {
     let r = fvr_s(&s(&["bench", "--phantom=blobs:8", "--cue-widths=narrow"]));
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("--cue-widths"), "{}", r.stderr);
+}
+
+#[test]
+fn bench_fits_the_kernel_width_to_the_volume_on_request() {
+    // `--widths fitted` plans the kernel for the phantom's energy profile: fewer taps than the
+    // worst case, and still within the tolerance of the exact model (slice points) and of the
+    // closed form, on both backends; `fvr render` takes the option too.
+    let run = |widths: &str, backend: &str| {
+        fvr_s(&s(&[
+            "bench",
+            "--phantom=blobs:48",
+            "--views=4",
+            "--tolerance=1e-6",
+            &format!("--widths={widths}"),
+            &format!("--backend={backend}"),
+            "--reference-points=300",
+            "--prepare-reps=1",
+            "--json",
+        ]))
+        .json()
+    };
+    for backend in ["core", "simd"] {
+        let worst = run("worst-case", backend);
+        let fitted = run("fitted", backend);
+        assert_eq!(worst["widths"], "worst-case");
+        assert_eq!(fitted["widths"], "fitted");
+        let width = |j: &serde_json::Value| j["results"][0]["kernel_width"].as_u64().unwrap();
+        assert!(width(&fitted) < width(&worst), "{backend}: {fitted}");
+        for j in [&worst, &fitted] {
+            let r = &j["results"][0];
+            assert!(r["estimate"].as_f64().unwrap() <= 1e-6, "{backend}: {r}");
+            assert!(r["error"].as_f64().unwrap() <= 1e-6, "{backend}: {r}");
+            assert!(
+                r["error_closed_form"].as_f64().unwrap() <= 1e-6,
+                "{backend}: {r}"
+            );
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("fvr-widths-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("b.npy");
+    let j = fvr_s(&s(&[
+        "render",
+        "--phantom=blobs:48",
+        "--view=0.3,0.5,0.8",
+        "--tolerance=1e-6",
+        "--widths=fitted",
+        "--json",
+        &format!("--out={}", out.display()),
+    ]))
+    .json();
+    assert_eq!(j["plan"]["width"].as_u64().unwrap(), 6, "{j}");
+    assert_eq!(j["plan"]["widths"], "fitted");
+    assert!(out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+    let r = fvr_s(&s(&["bench", "--phantom=blobs:8", "--widths=narrow"]));
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("--widths"), "{}", r.stderr);
 }

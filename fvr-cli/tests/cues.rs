@@ -447,6 +447,61 @@ fn turntable_renders_cued_colour_frames() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Turntable frames are rendered in batches (fvr-simd's `render_batch`, each view whole on one
+/// thread): every frame, colour and cued, is the PNG `fvr render` writes for its view with the
+/// same tone map, sample for sample, on one and two threads and on the core backend.
+#[test]
+fn turntable_frames_are_the_renders_of_their_views() {
+    let dir = scratch("turn-batch");
+    for (k, engine) in [["--threads=2"], ["--threads=1"], ["--backend=core"]]
+        .iter()
+        .enumerate()
+    {
+        let frames = dir.join(format!("f{k}"));
+        let common = [
+            "--scene=sphere-plane:24",
+            "--extinction=0.2",
+            "--size=30x26",
+            "--window=0,20",
+            "--bits=16",
+            engine[0],
+        ];
+        let mut args = vec![
+            "turntable".to_string(),
+            "--frames=11".into(),
+            "--json".into(),
+            format!("--out-dir={}", frames.display()),
+        ];
+        args.extend(common.iter().map(|a| a.to_string()));
+        let j = fvr(&args).json();
+        let views = j["views"].as_array().unwrap();
+        assert_eq!(views.len(), 11);
+        let up = arg_vec(vec3(&j["up_hint"]));
+        let names = listing(&frames);
+        assert_eq!(names.len(), 11);
+        for (i, v) in views.iter().enumerate() {
+            let out = dir.join(format!("r{k}-{i}.png"));
+            let mut args = vec![
+                "render".to_string(),
+                format!("--view={}", arg_vec(vec3(v))),
+                format!("--up={up}"),
+                format!("--out={}", out.display()),
+            ];
+            args.extend(common.iter().map(|a| a.to_string()));
+            fvr(&args).ok();
+            let want = read_png_rgb(&out);
+            let got = read_png_rgb(&frames.join(&names[i]));
+            assert_eq!((got.0, got.1, got.2), (30, 26, 16));
+            assert!(
+                want.3.iter().any(|&p| p > 0),
+                "{engine:?} frame {i} is black"
+            );
+            assert!(got == want, "{engine:?} frame {i} differs from its render");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// One bad invocation: exit 2, one line on stderr, no output file, nothing left behind.
 fn refused(dir: &Path, args: &[String], out: &Path, expect: &str) {
     let before = listing(dir);

@@ -139,6 +139,14 @@ pub struct PlanRequest {
     pub weights: Weights,
     /// How exponentially cued views choose their widths (worst case by default).
     pub cue_widths: CueWidths,
+    /// The energy profile of the volume the plan is for ([`crate::prepare::energy_profile`]),
+    /// or `None` (the default) for any volume. With a profile the kernel is the narrowest
+    /// whose *data-aware* estimate for that profile meets the tolerance, instead of the worst
+    /// case over all volumes: fewer taps when the volume's energy stays off its box faces
+    /// (the gridding error is least at the centre). Every plain view of such a plan is then
+    /// judged by its spectrum's own data-aware estimate and refused when it misses
+    /// ([`Plan::check_plain_view`]), so a spectrum of another volume cannot pass silently.
+    pub profile: Option<EnergyProfile>,
 }
 
 /// How closely a kernel's or a per-view weight table's polynomial fit must follow the weights
@@ -158,6 +166,7 @@ impl Default for PlanRequest {
             max_extinction: 0.0,
             weights: Weights::LeastSquares,
             cue_widths: CueWidths::WorstCase,
+            profile: None,
         }
     }
 }
@@ -283,6 +292,8 @@ pub struct Plan {
     cue_share: f64,
     /// The plain weights' errors per axis, kept for the data-aware per-view estimate.
     plain_errors: [AxisError; 3],
+    /// The energy profile the kernel was chosen for ([`PlanRequest::profile`]).
+    profile: Option<EnergyProfile>,
 
     estimate: ErrorEstimate,
     tolerance: f64,
@@ -413,6 +424,7 @@ impl Plan {
                 cue_reach: [[0.0; MAX_WIDTH + 1]; 3],
                 cue_share: 1.0 / 3.0,
                 plain_errors: [AxisError::default(); 3],
+                profile: request.profile,
                 estimate: ErrorEstimate {
                     kernel: 0.0,
                     roundoff: 0.0,
@@ -691,6 +703,22 @@ impl Plan {
             });
         }
         Ok(())
+    }
+
+    /// [`Plan::check_estimate`] for a plain view's data-aware `estimate`, for a plan made for
+    /// one volume's energy profile ([`PlanRequest::profile`]): its kernel meets the tolerance
+    /// for that volume, so a spectrum whose own profile misses is refused. A plan for any
+    /// volume meets it by construction (its estimate is the worst case): nothing to check.
+    pub fn check_plain_view(&self, estimate: f64) -> Result<(), Error> {
+        if self.profile.is_some() {
+            self.check_estimate(estimate)?;
+        }
+        Ok(())
+    }
+
+    /// The energy profile the plan's kernel was chosen for, if any ([`PlanRequest::profile`]).
+    pub fn profile(&self) -> Option<&EnergyProfile> {
+        self.profile.as_ref()
     }
 
     /// [`Plan::check_estimate`] for an exponentially cued view with extinction `r`: every
@@ -1097,6 +1125,9 @@ impl Plan {
 
     fn estimate_errors(&self) -> Result<ErrorEstimate, Error> {
         let plain = self.plain_axis_errors();
+        // For a given volume, its data-aware estimate (what `frame_estimate` says of its
+        // plain views); for any volume, the worst position's.
+        let plain = [0, 1, 2].map(|d| plain[d].weighted(self.profile.as_ref().map(|p| &p.bins[d])));
         let kernel = combine_oblique(&plain).max(combine_aligned(&plain));
         Ok(ErrorEstimate {
             kernel,

@@ -347,6 +347,46 @@ pub fn add_row_energy(
     energy[2][bin_of(iz, dims[2])] += row_energy;
 }
 
+/// The energy profile of `volume` (`dims`, x fastest) about its `background` value, as
+/// prepare records it in the spectrum: what [`crate::PlanRequest::profile`] plans a kernel for
+/// before the spectrum exists. `Ok(None)` for a volume equal to its background everywhere.
+pub fn energy_profile(
+    volume: &[f32],
+    dims: [usize; 3],
+    background: f32,
+) -> Result<Option<EnergyProfile>, Error> {
+    let [nx, ny, nz] = dims;
+    let count = nx
+        .checked_mul(ny)
+        .and_then(|v| v.checked_mul(nz))
+        .filter(|&c| c > 0)
+        .ok_or(Error::InvalidDims { dims })?;
+    if volume.len() < count {
+        return Err(Error::BufferSize {
+            buffer: Buffer::Volume,
+            needed: count,
+            got: volume.len(),
+        });
+    }
+    if !background.is_finite() {
+        return Err(Error::InvalidBackground);
+    }
+    if let Some(index) = volume[..count].iter().position(|v| !v.is_finite()) {
+        return Err(Error::NonFiniteSample { index });
+    }
+    let mut energy = [[0.0f64; PROFILE_BINS]; 3];
+    for (i, row) in volume[..count].chunks_exact(nx).enumerate() {
+        add_row_energy(
+            &mut energy,
+            row.iter().copied(),
+            [i % ny, i / ny],
+            dims,
+            background,
+        );
+    }
+    Ok(profile_of(&energy, dims))
+}
+
 /// Normalises per-bin energies into an [`EnergyProfile`] (`None` for an all-zero volume or
 /// energies beyond f64, where no weighting is meaningful).
 pub fn profile_of(energy: &[[f64; PROFILE_BINS]; 3], dims: [usize; 3]) -> Option<EnergyProfile> {

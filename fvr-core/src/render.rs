@@ -114,6 +114,7 @@ pub fn render_channels(
     match cue {
         DepthCue::None => {
             estimate = view_estimate(spectra.iter().copied(), &cue, dir, None);
+            plan.check_plain_view(estimate)?;
             f32_plain(&mut job, plan, light, dir)?
         }
         DepthCue::Exponential { extinction: r } => {
@@ -656,6 +657,14 @@ where
     match frame.cue {
         DepthCue::None => {
             estimate_of(plan.estimate().plain(), 1.0)?;
+            // A plan fitted to one volume's profile: judged by the spectra's own (a fixed-point
+            // prepare records none, so the worst case: such a plan is refused unless it meets
+            // the tolerance anyway or is best effort).
+            let own = spectra
+                .iter()
+                .map(|s| plan.frame_estimate(s.profile(), &DepthCue::None, dir, None))
+                .fold(0.0, f64::max);
+            plan.check_plain_view(own)?;
             fixed_plain::<S, WR>(&mut job, plan)?;
             Ok(FrameReport {
                 camera,

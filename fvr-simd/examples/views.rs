@@ -176,6 +176,21 @@ fn main() {
             sh.join("/")
         );
     }
+    // The same views as one batch (each view whole on one thread): wall time per view, the
+    // minimum over the passes.
+    let frames: Vec<fvr_core::Frame> = views
+        .iter()
+        .map(|v| fvr_core::Frame::plain(*v, size))
+        .collect();
+    let mut batch_images = vec![vec![0.0f32; n * n]; k];
+    let mut batch_ms = f64::INFINITY;
+    for _ in 0..reps {
+        let mut refs: Vec<&mut [f32]> = batch_images.iter_mut().map(|i| &mut i[..]).collect();
+        let t = Instant::now();
+        r.render_batch(&frames, &mut refs).unwrap();
+        batch_ms = batch_ms.min(t.elapsed().as_secs_f64() * 1e3 / k as f64);
+    }
+    println!("batch of {k} views on {threads} threads: {batch_ms:.3} ms per view");
     for (name, v) in [
         ("view", &view_ms),
         ("slice", &slice_ms),

@@ -192,6 +192,8 @@ pub struct Renderer<'a> {
     pv: Vec<Complex32>,
     /// View-independent least-squares systems per (samples, grid, width).
     lsq: Vec<LsAxis>,
+    /// One-thread renderers of [`Renderer::render_batch`], one per thread, made on first use.
+    workers: Vec<Renderer<'a>>,
 }
 
 impl<'a> Renderer<'a> {
@@ -238,6 +240,7 @@ impl<'a> Renderer<'a> {
             pu: Vec::new(),
             pv: Vec::new(),
             lsq: Vec::new(),
+            workers: Vec::new(),
         })
     }
 
@@ -292,8 +295,120 @@ impl<'a> Renderer<'a> {
         };
         let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
         let (job, report) = build_job(&self.spectra, plan, frame, light, camera, &mut self.lsq)?;
-        self.run_view(&camera, Some(images), Stages::ALL, &job)?;
+        self.run_view(&camera, Some(&mut *images), Stages::ALL, &job)?;
+        // As fvr-core: a finite spectrum can still give pixels beyond f32 (weights of a view
+        // at an extinction far past the plan's), and such an image is an error, not a result.
+        let w = camera.size.width;
+        for image in images.iter() {
+            if let Some(i) = first_non_finite(&image[..w * camera.size.height]) {
+                return Err(Error::ImageOverflow {
+                    row: i / w,
+                    col: i % w,
+                });
+            }
+        }
         Ok(report)
+    }
+
+    /// Renders many frames at once, each whole view on one thread: the team's threads take
+    /// the frames one at a time (in order, whichever is free), each with its own workspaces,
+    /// so there is one spawn per batch instead of per view, no barrier, and no image row
+    /// gathered across cores. This is the throughput mode (turntables, benchmarks against the
+    /// batch mode of NUFFT libraries); [`Renderer::render_channels`] is the latency mode (one
+    /// view split over the threads).
+    ///
+    /// `images[i]` receives frame `i` of every channel, channel `c` at offset
+    /// `c * width * height` (so it holds at least `channels * width * height` values of frame
+    /// `i`'s size). Each image is exactly what `render_channels` writes for that frame (the
+    /// same kernels, the same sums in the same order: bit for bit). Returns the frames' reports
+    /// in order. Every image is checked before any is rendered; if a frame fails
+    /// (a tolerance the view cannot meet, say), the error of the first failing frame is
+    /// returned and the other images hold their frames (a failed frame's image is unspecified).
+    pub fn render_batch(
+        &mut self,
+        frames: &[Frame],
+        images: &mut [&mut [f32]],
+    ) -> Result<Vec<FrameReport>, Error> {
+        if images.len() != frames.len() {
+            return Err(Error::BufferSize {
+                buffer: Buffer::Image,
+                needed: frames.len(),
+                got: images.len(),
+            });
+        }
+        let channels = self.spectra.len();
+        for (f, img) in frames.iter().zip(images.iter()) {
+            let needed = f
+                .size
+                .width
+                .checked_mul(f.size.height)
+                .and_then(|n| n.checked_mul(channels))
+                .ok_or(Error::InvalidImageSize {
+                    width: f.size.width,
+                    height: f.size.height,
+                })?;
+            if img.len() < needed {
+                return Err(Error::BufferSize {
+                    buffer: Buffer::Image,
+                    needed,
+                    got: img.len(),
+                });
+            }
+        }
+        let threads = self.team.threads().min(frames.len());
+        if threads <= 1 {
+            return frames
+                .iter()
+                .zip(images.iter_mut())
+                .map(|(f, img)| self.render_channels(f, &mut channel_images(f, img, channels)))
+                .collect();
+        }
+        while self.workers.len() < threads {
+            let worker = Renderer::channels(self.spectra.iter().copied(), 1)?;
+            self.workers.push(worker);
+        }
+        // Each image is claimed by exactly one thread (the counter hands out each index once);
+        // the lock only satisfies the borrow checker and is never contended.
+        let slots: Vec<std::sync::Mutex<&mut [f32]>> = images
+            .iter_mut()
+            .map(|img| std::sync::Mutex::new(&mut **img))
+            .collect();
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let work = |worker: &mut Renderer<'a>| {
+            let mut done = Vec::new();
+            loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(frame) = frames.get(i) else {
+                    return done;
+                };
+                let mut img = slots[i].lock().unwrap_or_else(|e| e.into_inner());
+                let r =
+                    worker.render_channels(frame, &mut channel_images(frame, &mut img, channels));
+                done.push((i, r));
+            }
+        };
+        let mut results: Vec<Option<Result<FrameReport, Error>>> =
+            (0..frames.len()).map(|_| None).collect();
+        std::thread::scope(|s| {
+            let (first, rest) = self.workers[..threads].split_at_mut(1);
+            let helpers: Vec<_> = rest.iter_mut().map(|w| s.spawn(|| work(w))).collect();
+            let mut all = work(&mut first[0]);
+            for h in helpers {
+                match h.join() {
+                    Ok(done) => all.extend(done),
+                    // A panic is a bug, not bad input: pass it on rather than hide it.
+                    Err(panic) => std::panic::resume_unwind(panic),
+                }
+            }
+            for (i, r) in all {
+                results[i] = Some(r);
+            }
+        });
+        results
+            .into_iter()
+            // Every index was handed out once, so every frame has its result.
+            .map(|r| r.unwrap_or(Err(Error::SpectrumMismatch)))
+            .collect()
     }
 
     /// The slice stage alone (slice with phases, symmetrisation), for benchmarks.
@@ -596,7 +711,10 @@ fn build_job(
         cue => cue,
     };
     let (kernels, shade, jet_light) = match cue {
-        DepthCue::None => (Kernels::Plain, shading(0.0), None),
+        DepthCue::None => {
+            plan.check_plain_view(estimate)?;
+            (Kernels::Plain, shading(0.0), None)
+        }
         DepthCue::Exponential { extinction: r } => {
             // The view's own data-aware estimate from the tables it renders with, judged by
             // fvr-core's rule (`Plan::check_exponential_view`).
@@ -937,6 +1055,26 @@ where
     }
 }
 
+/// The index of the first pixel that is infinite or NaN: one vector pass (`0 * v` is NaN
+/// exactly for those), the search only when there is one.
+fn first_non_finite(image: &[f32]) -> Option<usize> {
+    let chunks = image.chunks_exact(8);
+    let tail = chunks.remainder();
+    let acc = chunks.fold(f32x8::splat(0.0), |a, c| {
+        a + f32x8::new(c.try_into().unwrap_or([0.0; 8])) * 0.0
+    });
+    if acc.to_array().iter().all(|v| *v == 0.0) && tail.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    image.iter().position(|v| !v.is_finite())
+}
+
+/// Frame `f`'s channel images inside one batch image (channel `c` at `c * width * height`).
+fn channel_images<'i>(f: &Frame, img: &'i mut [f32], channels: usize) -> Vec<&'i mut [f32]> {
+    let n = f.size.width * f.size.height;
+    img.chunks_mut(n.max(1)).take(channels).collect()
+}
+
 fn grow<T: Default + Clone>(v: &mut Vec<T>, len: usize) {
     if v.len() < len {
         v.resize(len, T::default());
@@ -978,5 +1116,28 @@ fn symmetrise(
         }
         s[at(0, hr)] = Complex32::new(s[at(0, hr)].re, 0.0);
         s[at(nyq, hr)] = Complex32::new(corner, 0.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_non_finite;
+
+    #[test]
+    fn first_non_finite_finds_every_kind_anywhere() {
+        for len in [0, 1, 7, 8, 9, 23, 64] {
+            let clean: Vec<f32> = (0..len).map(|i| i as f32 * -1.5e30).collect();
+            assert_eq!(first_non_finite(&clean), None, "len {len}");
+            for at in 0..len {
+                for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+                    let mut v = clean.clone();
+                    v[at] = bad;
+                    if at + 1 < len {
+                        v[len - 1] = f32::INFINITY;
+                    }
+                    assert_eq!(first_non_finite(&v), Some(at), "len {len} at {at} {bad}");
+                }
+            }
+        }
     }
 }

@@ -19,8 +19,8 @@
 //! Sweeps multiply the configurations; `--svg` draws ms per view against error.
 
 use super::Global;
-use crate::cli::{default_backend, Backend, BenchCmd, CueWidthsArg, Phantom, PlannedOpts};
-use crate::failure::Failure;
+use crate::cli::{default_backend, Backend, BenchCmd, Phantom, PlannedOpts, WidthsArg};
+use crate::failure::{buffer, Failure};
 use crate::look::{self, Look};
 use crate::pipeline::{self, Engine, Prepared, Source};
 use crate::report::{num, Report};
@@ -29,7 +29,7 @@ use fvr_core::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, 
 use fvr_core::phantom::closed_form_image;
 use fvr_core::slice::Weight;
 use fvr_core::{
-    Camera, DepthCue, Error, Frame, ImageSize, Plan, Precision, Sample, Spectrum, View,
+    Camera, DepthCue, Error, Frame, ImageSize, Plan, PlanRequest, Precision, Sample, Spectrum, View,
 };
 use num_complex::{Complex32, Complex64};
 use serde::Serialize;
@@ -64,6 +64,11 @@ pub struct BenchResult {
     pub ms_per_view: f64,
     pub ms_per_view_min: f64,
     pub ms_per_view_mean: f64,
+    /// The same views rendered as batches of up to [`BATCH_FRAMES`] (each view whole on one
+    /// thread, `Renderer::render_batch`; one after the other on the single-thread backends):
+    /// wall time per view, the median over [`BATCH_PASSES`] passes over all views. The
+    /// throughput figure, timed as the peers' batch mode is.
+    pub batch_ms_per_view: f64,
     /// Relative L2 error of view 0's slice values against the brute-force DTFT (null where
     /// the backend's slice values are not available: the core backend's jet cues). Fixed
     /// point: the slice codes before the image stage, whose Q31 roundoff
@@ -101,6 +106,8 @@ pub struct BenchReport {
     pub source: String,
     pub cue: &'static str,
     pub cue_weight: String,
+    /// `worst-case` or `fitted` (`--widths`: the plan's kernel width).
+    pub widths: &'static str,
     /// `worst-case` or `fitted` (`--cue-widths`).
     pub cue_widths: &'static str,
     pub light: bool,
@@ -236,6 +243,12 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
             })
             .collect();
         let reference = Reference::new(&src, &cmd.opts, &look, &frames[0], cmd.reference_points)?;
+        let profile = match cmd.opts.widths {
+            WidthsArg::WorstCase => None,
+            WidthsArg::Fitted => {
+                pipeline::volume_profile(&src.data, src.dims, cmd.opts.background)?
+            }
+        };
         for &eps in &tolerances {
             for &p in &precisions {
                 let mut opts = cmd.opts.clone();
@@ -245,7 +258,10 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                     backend: None,
                     threads: None,
                 };
-                let req = pipeline::plan_request(&opts, &look)?;
+                let req = PlanRequest {
+                    profile,
+                    ..pipeline::plan_request(&opts, &look)?
+                };
                 let plan = match Plan::new_as(src.dims, &req, p) {
                     Ok(plan) => plan,
                     Err(e @ Error::ToleranceUnreachable { .. }) if sweep => {
@@ -304,9 +320,13 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
         source: source_name,
         cue: look.name(),
         cue_weight: look.weight_text(),
+        widths: match cmd.opts.widths {
+            WidthsArg::WorstCase => "worst-case",
+            WidthsArg::Fitted => "fitted",
+        },
         cue_widths: match cmd.opts.cue_widths {
-            CueWidthsArg::WorstCase => "worst-case",
-            CueWidthsArg::Fitted => "fitted",
+            WidthsArg::WorstCase => "worst-case",
+            WidthsArg::Fitted => "fitted",
         },
         light: look.light.is_some(),
         views: cmd.views,
@@ -415,9 +435,8 @@ fn prepare_core_timed<S: Sample>(
     reps: usize,
     ms: &mut Vec<f64>,
 ) -> Result<pipeline::Owned<S>, Failure> {
-    let mut spec =
-        crate::failure::buffer(plan.spectrum_len_as(S::PRECISION), S::SPEC_ZERO, "spectrum")?;
-    let mut scratch = crate::failure::buffer(
+    let mut spec = buffer(plan.spectrum_len_as(S::PRECISION), S::SPEC_ZERO, "spectrum")?;
+    let mut scratch = buffer(
         plan.prepare_scratch_len_as(S::PRECISION),
         S::SPEC_ZERO,
         "prepare scratch",
@@ -434,6 +453,11 @@ fn prepare_core_timed<S: Sample>(
     let meta = meta.ok_or_else(|| Failure::usage("--prepare-reps must be at least 1"))?;
     Ok((spec, meta))
 }
+
+/// Frames per batch of the batch timing (the peers' batch mode renders 64 views per call).
+pub const BATCH_FRAMES: usize = 64;
+/// Timed passes of the batch timing over all views.
+pub const BATCH_PASSES: usize = 3;
 
 /// Plans, prepares and renders one configuration.
 #[allow(clippy::too_many_arguments)]
@@ -510,6 +534,21 @@ fn measure(
         ms.push(t.elapsed().as_secs_f64() * 1e3);
         widths += report.kernel_width;
     }
+    let channels = engine.channels();
+    let mut batch_images = Vec::new();
+    for _ in 0..frames.len().min(BATCH_FRAMES) {
+        batch_images.push(buffer(channels * n_px, 0.0f32, "batch image")?);
+    }
+    let mut batch_ms = Vec::with_capacity(BATCH_PASSES);
+    for _ in 0..BATCH_PASSES {
+        let t = Instant::now();
+        for batch in frames.chunks(BATCH_FRAMES) {
+            let images = &mut batch_images[..batch.len()];
+            pipeline::render_frames(batch, look, images, &mut engine)?;
+        }
+        batch_ms.push(t.elapsed().as_secs_f64() * 1e3 / frames.len() as f64);
+    }
+    drop(batch_images);
     // Slice values of view 0 at the reference points.
     let widen = |v: Vec<Complex32>| -> Vec<Complex64> {
         v.into_iter()
@@ -577,6 +616,7 @@ fn measure(
         ms_per_view: median(&ms),
         ms_per_view_min: ms.iter().copied().fold(f64::INFINITY, f64::min),
         ms_per_view_mean: ms.iter().sum::<f64>() / ms.len() as f64,
+        batch_ms_per_view: median(&batch_ms),
         error,
         error_closed_form,
         reference_points: reference.points.len(),
@@ -1147,7 +1187,7 @@ impl Report for BenchReport {
             self.machine.date
         );
         out.push_str(&format!(
-            "{:>5} {:>8} {:>4} {:>7} {:>3} {:>8} {:>7} {:>11} {:>10} {:>10} {:>10} {:>10}\n",
+            "{:>5} {:>8} {:>4} {:>7} {:>3} {:>8} {:>7} {:>11} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
             "N",
             "eps",
             "prec",
@@ -1158,14 +1198,15 @@ impl Report for BenchReport {
             "prepare ms",
             "ms/view",
             "min ms",
+            "batch ms",
             "error",
             "closed"
         ));
         for r in &self.results {
             let e = |v: Option<f64>| v.map_or("n/a".into(), |x| format!("{x:.2e}"));
             out.push_str(&format!(
-                "{:>5} {:>8} {:>4} {:>7} {:>3} {:>8} {:>7.2} {:>11.2} {:>10.3} {:>10.3} {:>10} \
-                 {:>10}\n",
+                "{:>5} {:>8} {:>4} {:>7} {:>3} {:>8} {:>7.2} {:>11.2} {:>10.3} {:>10.3} {:>10.3} \
+                 {:>10} {:>10}\n",
                 r.n,
                 format!("{:.0e}", r.tolerance),
                 r.precision,
@@ -1176,6 +1217,7 @@ impl Report for BenchReport {
                 r.prepare_ms,
                 r.ms_per_view,
                 r.ms_per_view_min,
+                r.batch_ms_per_view,
                 e(r.error),
                 e(r.error_closed_form)
             ));

@@ -87,7 +87,14 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
 
     let t = Instant::now();
     let precision = cmd.opts.planned.precision;
-    let plan = pipeline::plan(src.dims, &req, precision)?;
+    let plan = pipeline::plan_for_volumes(
+        src.dims,
+        &req,
+        precision,
+        cmd.opts.widths,
+        &emission.volumes,
+        cmd.opts.background,
+    )?;
     let size_err = |e| Failure::core(&format!("--size {}x{}", side[0], side[1]), e);
     // One workspace serves every frame: the largest any of them needs.
     let mut memory: Option<Memory> = None;
@@ -117,32 +124,43 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     let mut engine =
         pipeline::Engine::new(&cmd.opts.planned, &plan, &prepared, memory.workspace, n_px)?;
     let mut frames: Vec<Vec<f32>> = Vec::with_capacity(orbit.views.len());
-    let mut images = Vec::with_capacity(prepared.len());
-    for _ in 0..prepared.len() {
-        images.push(buffer(n_px, 0.0f32, "image")?);
+    let channels = prepared.len();
+    // Frames are rendered in batches (each view whole on one thread; fvr-simd's throughput
+    // mode), a few per thread so the progress bar moves.
+    let per_batch = 4 * cmd.opts.planned.thread_count().max(1);
+    let mut images = Vec::with_capacity(per_batch);
+    for _ in 0..per_batch.min(orbit.views.len()) {
+        images.push(buffer(channels * n_px, 0.0f32, "image")?);
     }
     let mut cue: Option<CueReport> = None;
     let mut channels_out = 1;
     let bar = g
         .progress()
         .bar(orbit.views.len() as u64, "rendering frames");
-    for v in &orbit.views {
-        let frame = Frame {
-            view: *v,
-            size,
-            cue: look.cue,
-            light: look.light,
-        };
-        let fr = pipeline::render_frame(&frame, &look, &mut images, &mut engine)?;
-        let this = CueReport::new(&look, &plan, &fr)?;
-        cue = Some(match cue {
-            None => this,
-            Some(c) => c.worst(&this),
-        });
-        let (nch, image) = output::compose(emission.channels.as_ref(), &images, n_px)?;
-        channels_out = nch;
-        frames.push(image);
-        bar.inc();
+    for views in orbit.views.chunks(per_batch) {
+        let batch: Vec<Frame> = views
+            .iter()
+            .map(|v| Frame {
+                view: *v,
+                size,
+                cue: look.cue,
+                light: look.light,
+            })
+            .collect();
+        let images = &mut images[..batch.len()];
+        let reports = pipeline::render_frames(&batch, &look, images, &mut engine)?;
+        for (fr, image) in reports.iter().zip(images.iter()) {
+            let this = CueReport::new(&look, &plan, fr)?;
+            cue = Some(match cue {
+                None => this,
+                Some(c) => c.worst(&this),
+            });
+            let chans: Vec<&[f32]> = image.chunks(n_px.max(1)).take(channels).collect();
+            let (nch, image) = output::compose(emission.channels.as_ref(), &chans, n_px)?;
+            channels_out = nch;
+            frames.push(image);
+            bar.inc();
+        }
     }
     bar.finish();
     drop(images);
