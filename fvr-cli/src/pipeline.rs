@@ -366,24 +366,24 @@ pub fn volume_profile(
         .map_err(|e| Failure::core("--widths fitted", e))
 }
 
-/// The plan `--widths` asks for over the emission `volumes` (one per spectrum): worst-case, or
-/// fitted to each volume's energy profile about its background (`--background`), keeping the
-/// widest of the per-volume kernels so that every channel meets the tolerance (each plain view
-/// is checked against its spectra's own profiles anyway).
+/// The plan of `req` in `opts`' precision, with the kernel width `--widths` asks for over the
+/// emission `volumes` (one per spectrum): worst-case, or fitted to each volume's energy profile
+/// about its background (`--background`), keeping the widest of the per-volume kernels so that
+/// every channel meets the tolerance (each plain view is checked against its spectra's own
+/// profiles anyway).
 pub fn plan_for_volumes(
     dims: [usize; 3],
     req: &PlanRequest,
-    precision: Precision,
-    widths: WidthsArg,
+    opts: &RenderOpts,
     volumes: &[Vec<f32>],
-    background: BackgroundArg,
 ) -> Result<Plan, Failure> {
-    if widths == WidthsArg::WorstCase {
+    let precision = opts.planned.precision;
+    if opts.widths == WidthsArg::WorstCase {
         return plan(dims, req, precision);
     }
     let mut best: Option<Plan> = None;
     for v in volumes {
-        let profile = volume_profile(v, dims, background)?;
+        let profile = volume_profile(v, dims, opts.background)?;
         let fitted = PlanRequest { profile, ..*req };
         let p = plan(dims, &fitted, precision)?;
         if best

@@ -65,14 +65,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
 
     let t = Instant::now();
     let precision = cmd.opts.planned.precision;
-    let plan = pipeline::plan_for_volumes(
-        src.dims,
-        &req,
-        precision,
-        cmd.opts.widths,
-        &emission.volumes,
-        cmd.opts.background,
-    )?;
+    let plan = pipeline::plan_for_volumes(src.dims, &req, &cmd.opts, &emission.volumes)?;
     let memory = plan
         .memory_for_view_as(&view, size, precision)
         .map_err(|e| Failure::core(&format!("--size {}x{}", side[0], side[1]), e))?;

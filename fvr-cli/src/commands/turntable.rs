@@ -87,14 +87,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
 
     let t = Instant::now();
     let precision = cmd.opts.planned.precision;
-    let plan = pipeline::plan_for_volumes(
-        src.dims,
-        &req,
-        precision,
-        cmd.opts.widths,
-        &emission.volumes,
-        cmd.opts.background,
-    )?;
+    let plan = pipeline::plan_for_volumes(src.dims, &req, &cmd.opts, &emission.volumes)?;
     let size_err = |e| Failure::core(&format!("--size {}x{}", side[0], side[1]), e);
     // One workspace serves every frame: the largest any of them needs.
     let mut memory: Option<Memory> = None;
