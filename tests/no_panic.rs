@@ -450,7 +450,33 @@ proptest! {
         let vlen = length(vol.values.len(), vol.lengths[2]).min(vol.values.len());
         let mut spec = vec![Complex32::new(0.0, 0.0); slen];
         let mut scratch = vec![Complex32::new(0.0, 0.0); sclen];
-        let spectrum = match prepare(plan, &vol.values[..vlen], vol.background, &mut spec, &mut scratch) {
+        let core = prepare(plan, &vol.values[..vlen], vol.background, &mut spec, &mut scratch);
+        // fvr-simd's prepare (it owns its storage): the same outcome, unless fvr-core's
+        // buffers were short; a finite spectrum when Ok.
+        let threads = 1 + (vol.lengths[0] % 3) as usize;
+        let simd = fvr_simd::prepare(plan, &vol.values[..vlen], vol.background, threads);
+        let short = |e: &Error| matches!(
+            e,
+            Error::BufferSize { buffer: Buffer::Spectrum | Buffer::PrepareScratch, .. }
+        );
+        match (&core, &simd) {
+            (Ok(_), Err(e)) => prop_assert!(false, "fvr-core prepared, fvr-simd refused: {e:?}"),
+            (Err(e), Ok(_)) => prop_assert!(short(e), "fvr-simd prepared, fvr-core refused: {e:?}"),
+            _ => {}
+        }
+        if let Ok(s) = &simd {
+            prop_assert!(s.background().is_finite());
+            prop_assert!(s.data().iter().all(|z| z.re.is_finite() && z.im.is_finite()));
+        }
+        // Into reused storage: an overflow leaves nothing a renderer would take.
+        let mut buf = fvr_simd::SpectrumBuf::new(plan);
+        if let Err(e) = fvr_simd::prepare_into(plan, &vol.values[..vlen], vol.background, threads, &mut buf) {
+            prop_assert!(buf.data().iter().all(|z| z.re.is_finite() && z.im.is_finite()));
+            if e == Error::SpectrumOverflow {
+                prop_assert!(buf.spectrum().is_err());
+            }
+        }
+        let spectrum = match core {
             Err(_) => return Ok(()),
             Ok(s) => s,
         };

@@ -290,6 +290,37 @@ fn bad_input_is_an_error() {
             got: 511
         }
     );
+    // Samples near f32's range overflow the transform's sums: refused, as fvr-core refuses
+    // them (fvr-simd used to return the inf / NaN spectrum), on every thread count and into
+    // reused storage, which is then left with nothing to render.
+    let huge: Vec<f32> = (0..512)
+        .map(|i| if i % 3 == 0 { 3.0e38 } else { -2.5e38 })
+        .collect();
+    let mut spec = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
+    let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
+    assert_eq!(
+        prepare(
+            &plan,
+            &huge,
+            Background::Value(0.0),
+            &mut spec,
+            &mut scratch
+        )
+        .unwrap_err(),
+        Error::SpectrumOverflow
+    );
+    for threads in [1, 2, 3] {
+        assert_eq!(
+            fvr_simd::prepare(&plan, &huge, Background::Value(0.0), threads).unwrap_err(),
+            Error::SpectrumOverflow
+        );
+        let mut buf = fvr_simd::prepare(&plan, &good, Background::Value(0.0), threads).unwrap();
+        let err = fvr_simd::prepare_into(&plan, &huge, Background::Value(0.0), threads, &mut buf);
+        assert_eq!(err, Err(Error::SpectrumOverflow));
+        assert!(buf.spectrum().is_err());
+        fvr_simd::prepare_into(&plan, &good, Background::Value(0.0), threads, &mut buf).unwrap();
+        assert!(buf.spectrum().is_ok());
+    }
     let mut nan = good.clone();
     nan[100] = f32::NAN;
     assert_eq!(

@@ -250,6 +250,9 @@ struct Scratch {
     b: Vec<f32x8>,
     /// This thread's share of the energy profile (pass 1).
     energy: [[f64; PROFILE_BINS]; 3],
+    /// Sum of `0 * value` over the spectrum values this thread finished (pass 2): NaN exactly
+    /// when one of them is infinite or NaN.
+    overflow: f32x8,
 }
 
 pub(crate) fn prepare_with(
@@ -305,7 +308,8 @@ fn prepare_engine(
         ..EMPTY
     };
     if out.data.len() != slen {
-        out.data = vec![Complex32::new(0.0, 0.0); slen];
+        out.data.clear();
+        out.data.resize(slen, Complex32::new(0.0, 0.0));
     }
     let threads = team.threads();
     let v = row_vectors(row);
@@ -328,6 +332,7 @@ fn prepare_engine(
             a: vec![f32x8::ZERO; my.max(mz) * v],
             b: vec![f32x8::ZERO; my.max(mz) * v],
             energy: [[0.0; PROFILE_BINS]; 3],
+            overflow: f32x8::ZERO,
         })
         .collect();
 
@@ -378,6 +383,12 @@ fn prepare_engine(
                     for jy in 0..rows {
                         z_lines_gathered(&mut sheets, jy, row, nz, &*zfft, &t.pz, s);
                     }
+                    let finite = sheets
+                        .iter()
+                        .all(|p| p.iter().all(|z| z.re.is_finite() && z.im.is_finite()));
+                    if !finite {
+                        s.overflow = f32x8::splat(f32::NAN);
+                    }
                     return;
                 }
                 for jy in 0..rows {
@@ -385,12 +396,28 @@ fn prepare_engine(
                         put_row(&mut s.a[jz * v..][..v], &plane[jy * row..][..row]);
                     }
                     t.zplan.run(&mut s.a, &mut s.b, v, nz);
+                    // Checked while the sheet is in cache: no extra pass over the spectrum.
+                    let sheet = &s.a[..mz * v];
+                    s.overflow = sheet
+                        .iter()
+                        .fold(s.overflow, |acc, x| acc + *x * f32x8::ZERO);
                     for (jz, plane) in sheets.iter_mut().enumerate() {
                         take_row(&mut plane[jy * row..][..row], &s.a[jz * v..][..v], t.pz[jz]);
                     }
                 }
             },
         );
+    }
+    // As fvr-core: samples near f32's range overflow the FFT's sums (or q - c itself), and
+    // such a spectrum is refused, not handed to the renderer.
+    if scratch
+        .iter()
+        .any(|s| s.overflow.to_array().iter().any(|x| x.is_nan()))
+    {
+        // Nothing of it may be rendered: `spectrum()` refuses an empty buffer (the
+        // allocation is kept for the next prepare).
+        out.data.truncate(0);
+        return Err(Error::SpectrumOverflow);
     }
     Ok(())
 }
