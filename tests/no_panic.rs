@@ -545,10 +545,11 @@ proptest! {
         let mut outs: Vec<&mut [f32]> = bufs.iter_mut().map(|b| b.as_mut_slice()).collect();
         let ws_needed = plan.memory(ImageSize { width: size.width.min(64), height: size.height.min(64) }).workspace;
         let mut ws = vec![Complex32::new(0.0, 0.0); length(ws_needed, f.workspace_len)];
-        match render_channels(&refs, &f.frame, &mut outs, &mut ws) {
+        let core = render_channels(&refs, &f.frame, &mut outs, &mut ws);
+        match &core {
             Err(e) => {
                 if channels == 0 || channels != images || (other_plan && channels >= 2) {
-                    prop_assert_eq!(e, Error::SpectrumMismatch);
+                    prop_assert_eq!(*e, Error::SpectrumMismatch);
                 }
             }
             Ok(_) => {
@@ -557,6 +558,24 @@ proptest! {
                     check_image(b, size);
                 }
             }
+        }
+        // fvr-simd over the same channels: the same outcome (its workspaces are its own).
+        let mut simd_bufs: Vec<Vec<f32>> = (0..images).map(|_| vec![0.0; length(pixels, f.image_len)]).collect();
+        let mut simd_outs: Vec<&mut [f32]> = simd_bufs.iter_mut().map(|b| b.as_mut_slice()).collect();
+        let simd = fvr_simd::Renderer::channels(spectra.iter().copied(), 2)
+            .and_then(|mut r| r.render_channels(&f.frame, &mut simd_outs));
+        match (&core, &simd) {
+            (_, Ok(_)) => {
+                prop_assert!(
+                    core.is_ok() || matches!(core, Err(Error::BufferSize { buffer: Buffer::Workspace, .. })),
+                    "fvr-simd rendered, fvr-core refused: {core:?}"
+                );
+                for b in &simd_bufs {
+                    check_image(b, size);
+                }
+            }
+            (Ok(_), Err(e)) => prop_assert!(false, "fvr-core rendered, fvr-simd refused: {e:?}"),
+            (Err(_), Err(_)) => {}
         }
     }
 
