@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the README's speed and cue figures in one run, side by side on this machine:
 #   bash benches/figures.sh            # everything (~5 minutes on 2 quiet cores)
-#   bash benches/figures.sh speed      # one section: speed | cues | extinction | growth | raycast | fixed
+#   bash benches/figures.sh speed      # one section: speed | widths | cues | extinction | growth | raycast | fixed
 # Every row is one `fvr bench` (or example) invocation; the command is printed above its row.
 # Figures are medians over the views; read ratios within one run, not across runs.
 set -euo pipefail
@@ -46,6 +46,12 @@ if [[ $section == all || $section == speed ]]; then
     row "exp R N = 2, eps 1e-6" --phantom blobs:128 --views 64 --tolerance 1e-6 \
         --cue exp --extinction 0.015625 --threads 2
     row "plain, eps 3e-4" --phantom blobs:128 --views 16 --tolerance 3e-4 --backend core
+fi
+
+if [[ $section == all || $section == widths ]]; then
+    echo "## Speed against error by kernel width, N = 128, sigma = 2, 64 views, 2 threads"
+    header
+    row "width sweep" --phantom blobs:128 --views 64 --sweep-width 3,4,5,6,7,8,9 --threads 2
 fi
 
 if [[ $section == all || $section == cues ]]; then

@@ -130,6 +130,7 @@ fn kernel_choice() -> impl Strategy<Value = KernelChoice> {
         2 => (family(), 0usize..20, nasty_f64(0.0, 40.0)).prop_map(|(family, width, beta)| {
             KernelChoice::Fixed(KernelShape { family, width, beta })
         }),
+        1 => (0usize..20).prop_map(KernelChoice::Width),
     ]
 }
 

@@ -479,6 +479,17 @@ pub struct BenchCmd {
         help_heading = "Bench"
     )]
     pub sweep_n: Vec<usize>,
+    /// Sweep the kernel width (taps per axis, 2 to 16) instead of letting the tolerance pick
+    /// it: each width's kernel family and shape are tuned and its weight tables fitted as
+    /// closely as f32 holds them (a 1e-6 plan's fit), and its error is measured and reported
+    /// whatever it reaches: the speed-against-error curve by width
+    #[arg(
+        long,
+        value_name = "W,..",
+        value_delimiter = ',',
+        help_heading = "Bench"
+    )]
+    pub sweep_width: Vec<usize>,
     /// Write the speed-error curve (ms per view against error, one line per backend and
     /// thread count) as an SVG plot
     #[arg(long, value_name = "FILE", help_heading = "Bench")]

@@ -308,3 +308,44 @@ fn bench_fits_the_kernel_width_to_the_volume_on_request() {
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("--widths"), "{}", r.stderr);
 }
+
+#[test]
+fn bench_sweeps_the_kernel_width() {
+    // `--sweep-width`: one configuration per width, that width exactly, its error measured
+    // against the exact model and the closed form whatever it reaches, falling with the width
+    // down to the f32 floor; bad widths and a classic --kernel are usage errors.
+    let j = fvr_s(&s(&[
+        "bench",
+        "--phantom=blobs:32",
+        "--views=3",
+        "--sweep-width=3,4,5,6",
+        "--reference-points=400",
+        "--prepare-reps=1",
+        "--json",
+    ]))
+    .json();
+    let results = j["results"].as_array().unwrap();
+    assert_eq!(results.len(), 4, "{j}");
+    let mut last = f64::INFINITY;
+    for (r, w) in results.iter().zip(3u64..) {
+        assert_eq!(r["kernel_width"].as_u64().unwrap(), w, "{r}");
+        let err = r["error"].as_f64().unwrap();
+        let closed = r["error_closed_form"].as_f64().unwrap();
+        let est = r["estimate"].as_f64().unwrap();
+        assert!(err < 0.3 * last, "width {w}: {err:.2e} after {last:.2e}");
+        assert!(err <= 2.0 * est && closed <= 2.0 * est, "width {w}: {r}");
+        last = err;
+    }
+    assert!(last < 1e-5, "width 6 reached only {last:.2e}");
+    for bad in [
+        &["--sweep-width=1"][..],
+        &["--sweep-width=17"],
+        &["--sweep-width=4", "--kernel=trilinear"],
+    ] {
+        let mut args = vec!["bench", "--phantom=blobs:8"];
+        args.extend_from_slice(bad);
+        let r = fvr_s(&s(&args));
+        assert_eq!(r.code, 2, "{bad:?}: {}", r.stderr);
+        assert!(r.stderr.contains("--sweep-width"), "{}", r.stderr);
+    }
+}

@@ -58,6 +58,11 @@ pub enum KernelChoice {
     Family(KernelFamily),
     /// Exactly this kernel (width and shape fixed by the caller).
     Fixed(KernelShape),
+    /// Exactly this many taps per axis (2 to [`MAX_WIDTH`]): the planner picks the accurate
+    /// family (ES or PSWF) and tunes its shape parameter, as for its own widths; the estimate
+    /// says what the width reaches (an error if it misses the tolerance, unless best effort).
+    /// The speed-against-error curve of `fvr bench --sweep-width`.
+    Width(usize),
 }
 
 /// How the per-tap interpolation weights are obtained.
@@ -335,7 +340,7 @@ impl Plan {
         let classic = match request.kernel {
             KernelChoice::Family(f) => f.is_classic(),
             KernelChoice::Fixed(s) => s.family.is_classic(),
-            KernelChoice::Auto => false,
+            KernelChoice::Auto | KernelChoice::Width(_) => false,
         };
         let sigma = request.sigma;
         let sigma_ok = sigma.is_finite() && ((1.25..=4.0).contains(&sigma) || sigma == 1.0);
@@ -447,6 +452,20 @@ impl Plan {
         };
         let plan = match request.kernel {
             KernelChoice::Fixed(shape) => candidate(shape)?,
+            KernelChoice::Width(width) => {
+                if !(2..=MAX_WIDTH).contains(&width) {
+                    return Err(Error::InvalidKernel);
+                }
+                let beta0 = default_beta(width, sigma_eff(dims, grid));
+                let mut best: Option<Plan> = None;
+                for family in [KernelFamily::ExpSemicircle, KernelFamily::Prolate] {
+                    let p = tune_beta(family, width, beta0, &candidate)?;
+                    if best.is_none_or(|b| p.estimate.total() < b.estimate.total()) {
+                        best = Some(p);
+                    }
+                }
+                best.ok_or(Error::InvalidKernel)?
+            }
             KernelChoice::Family(family) => search(family, eps, sigma_eff(dims, grid), &candidate)?,
             KernelChoice::Auto => {
                 let mut best: Option<Plan> = None;
@@ -461,7 +480,10 @@ impl Plan {
             }
         };
         let mut plan = plan;
-        let fixed = matches!(request.kernel, KernelChoice::Fixed(_));
+        let fixed = matches!(
+            request.kernel,
+            KernelChoice::Fixed(_) | KernelChoice::Width(_)
+        );
         let cued = plan.weights == Weights::LeastSquares && r_max > 0.0;
         if cued && fixed {
             plan = plan.with_cue_widths()?;
@@ -1670,6 +1692,60 @@ mod tests {
             last = p.kernel().width;
         }
         assert!(last <= 10, "w at 1e-6 = {last}");
+    }
+
+    #[test]
+    fn a_requested_width_is_the_width_planned() {
+        let dims = [20, 18, 22];
+        let mut last = f64::INFINITY;
+        for w in 2..=9 {
+            let req = PlanRequest {
+                kernel: KernelChoice::Width(w),
+                best_effort: true,
+                ..PlanRequest::tolerance(1e-6)
+            };
+            let p = Plan::new(dims, &req).unwrap();
+            assert_eq!(p.kernel().width, w);
+            assert!(!p.kernel().family.is_classic());
+            // Each tap buys accuracy until the f32 floor (2.5e-7) is all that is left.
+            let e = p.estimate().total();
+            assert!(e < last || e < 4e-7, "w {w}: {e:.2e} after {last:.2e}");
+            last = e;
+        }
+        // At the width a tolerance's search settles on, the requested width is as good.
+        for eps in [1e-3, 1e-4, 1e-5] {
+            let searched = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+            let req = PlanRequest {
+                kernel: KernelChoice::Width(searched.kernel().width),
+                ..PlanRequest::tolerance(eps)
+            };
+            let p = Plan::new(dims, &req).unwrap();
+            assert!(
+                p.estimate().total() <= searched.estimate().total() * 1.0001,
+                "eps {eps:e}"
+            );
+        }
+        for w in [0, 1, MAX_WIDTH + 1] {
+            let req = PlanRequest {
+                kernel: KernelChoice::Width(w),
+                best_effort: true,
+                ..PlanRequest::default()
+            };
+            assert_eq!(
+                Plan::new(dims, &req).unwrap_err(),
+                Error::InvalidKernel,
+                "w {w}"
+            );
+        }
+        // A width too narrow for the tolerance is an error unless best effort.
+        let req = PlanRequest {
+            kernel: KernelChoice::Width(3),
+            ..PlanRequest::tolerance(1e-6)
+        };
+        assert!(matches!(
+            Plan::new(dims, &req),
+            Err(Error::ToleranceUnreachable { .. })
+        ));
     }
 
     #[test]

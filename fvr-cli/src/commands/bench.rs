@@ -19,7 +19,7 @@
 //! Sweeps multiply the configurations; `--svg` draws ms per view against error.
 
 use super::Global;
-use crate::cli::{default_backend, Backend, BenchCmd, Phantom, PlannedOpts, WidthsArg};
+use crate::cli::{default_backend, Backend, BenchCmd, KernelArg, Phantom, PlannedOpts, WidthsArg};
 use crate::failure::{buffer, Failure};
 use crate::look::{self, Look};
 use crate::pipeline::{self, Engine, Prepared, Source};
@@ -29,7 +29,8 @@ use fvr_core::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, 
 use fvr_core::phantom::closed_form_image;
 use fvr_core::slice::Weight;
 use fvr_core::{
-    Camera, DepthCue, Error, Frame, ImageSize, Plan, PlanRequest, Precision, Sample, Spectrum, View,
+    Camera, DepthCue, Error, Frame, ImageSize, KernelChoice, Plan, PlanRequest, Precision, Sample,
+    Spectrum, View,
 };
 use num_complex::{Complex32, Complex64};
 use serde::Serialize;
@@ -186,6 +187,24 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
             "--sweep-n resizes the phantom: give --phantom blobs (not a file)",
         ));
     }
+    let widths: Vec<Option<usize>> = if cmd.sweep_width.is_empty() {
+        vec![None]
+    } else {
+        cmd.sweep_width.iter().map(|&w| Some(w)).collect()
+    };
+    for w in widths.iter().flatten() {
+        if !(2..=fvr_core::kernel::table::MAX_WIDTH).contains(w) {
+            return Err(Failure::usage(format!(
+                "--sweep-width {w}: a width must be from 2 to {}",
+                fvr_core::kernel::table::MAX_WIDTH
+            )));
+        }
+    }
+    if !cmd.sweep_width.is_empty() && cmd.opts.kernel != KernelArg::Auto {
+        return Err(Failure::usage(
+            "--sweep-width tunes ES and PSWF kernels of each width: drop --kernel",
+        ));
+    }
     let ns: Vec<Option<usize>> = if cmd.sweep_n.is_empty() {
         vec![None]
     } else {
@@ -249,7 +268,10 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                 pipeline::volume_profile(&src.data, src.dims, cmd.opts.background)?
             }
         };
-        for &eps in &tolerances {
+        for (&eps, &width) in tolerances
+            .iter()
+            .flat_map(|e| widths.iter().map(move |w| (e, w)))
+        {
             for &p in &precisions {
                 let mut opts = cmd.opts.clone();
                 opts.tolerance = eps;
@@ -258,9 +280,19 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                     backend: None,
                     threads: None,
                 };
-                let req = PlanRequest {
-                    profile,
-                    ..pipeline::plan_request(&opts, &look)?
+                let planned = pipeline::plan_request(&opts, &look)?;
+                let req = match width {
+                    // A swept width is measured whatever it reaches, with the tables fitted as
+                    // closely as f32 holds them (the fit of a 1e-6 plan): a loose tolerance's
+                    // fit would cap what a wide kernel shows.
+                    Some(w) => PlanRequest {
+                        profile,
+                        kernel: KernelChoice::Width(w),
+                        best_effort: true,
+                        tolerance: eps.min(SWEPT_WIDTH_TOLERANCE),
+                        ..planned
+                    },
+                    None => PlanRequest { profile, ..planned },
                 };
                 let plan = match Plan::new_as(src.dims, &req, p) {
                     Ok(plan) => plan,
@@ -453,6 +485,9 @@ fn prepare_core_timed<S: Sample>(
     let meta = meta.ok_or_else(|| Failure::usage("--prepare-reps must be at least 1"))?;
     Ok((spec, meta))
 }
+
+/// The tolerance a swept width is planned with (`--sweep-width`): the tightest table fit.
+const SWEPT_WIDTH_TOLERANCE: f64 = 1e-6;
 
 /// Frames per batch of the batch timing (the peers' batch mode renders 64 views per call).
 pub const BATCH_FRAMES: usize = 64;
