@@ -851,6 +851,16 @@ pub fn render_frames(
 /// The CLI's line for a render error of `frame` (its cue names the option to change).
 fn render_failure(e: Error, frame: &Frame) -> Failure {
     match e {
+        // A plain view is refused only by a kernel fitted to the volume's energy profile
+        // (the plan for any volume meets the tolerance on every view by construction).
+        Error::ToleranceUnreachable { requested, best } if frame.cue.extinction() == 0.0 => {
+            Failure::usage(format!(
+                "--widths fitted: this view's estimated error {best:.1e} misses --tolerance \
+                 {requested:e} (views are judged by their spectra's own energy profiles, and a \
+                 fixed-point prepare records none: the worst case); use --widths worst-case or \
+                 pass --best-effort"
+            ))
+        }
         Error::ToleranceUnreachable { requested, best } => Failure::usage(format!(
             "--extinction {}: this view's estimated error {best:.1e} misses --tolerance \
              {requested:e}; lower R, raise the tolerance, or pass --best-effort",

@@ -303,6 +303,22 @@ fn bench_fits_the_kernel_width_to_the_volume_on_request() {
     assert_eq!(j["plan"]["width"].as_u64().unwrap(), 6, "{j}");
     assert_eq!(j["plan"]["widths"], "fitted");
     assert!(out.exists());
+    // In fixed point the spectrum has no profile: a fitted kernel that misses the tolerance
+    // in the worst case is refused with one line, and nothing is written.
+    let refused = dir.join("q.npy");
+    let r = fvr_s(&s(&[
+        "render",
+        "--phantom=blobs:48",
+        "--view=0.3,0.5,0.8",
+        "--tolerance=1e-5",
+        "--widths=fitted",
+        "--precision=q31",
+        &format!("--out={}", refused.display()),
+    ]));
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+    assert!(r.stderr.contains("--widths"), "{}", r.stderr);
+    assert!(!refused.exists());
     std::fs::remove_dir_all(&dir).unwrap();
     let r = fvr_s(&s(&["bench", "--phantom=blobs:8", "--widths=narrow"]));
     assert_eq!(r.code, 2, "{}", r.stderr);
