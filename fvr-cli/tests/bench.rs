@@ -203,26 +203,33 @@ fn both_backends_render_the_same_image() {
     assert_eq!(differ, 0, "turntable frames differ between backends");
 }
 
+/// `fvr bench --json` at tolerance 1e-6 with 300 reference points and one prepare, plus `extra`.
+fn bench_json(extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "bench",
+        "--tolerance=1e-6",
+        "--reference-points=300",
+        "--prepare-reps=1",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    fvr_s(&s(&args)).json()
+}
+
 #[test]
 fn bench_fits_cue_widths_on_request() {
     // Worst-case and fitted widths of the same exponential views, on both backends: both
     // within the tolerance of the exact model (slice points) and of the closed form, the
     // fitted ones never wider on average; an unknown choice is a usage error.
     let run = |widths: &str, backend: &str| {
-        fvr_s(&s(&[
-            "bench",
+        bench_json(&[
             "--phantom=blobs:32",
             "--views=6",
-            "--tolerance=1e-6",
             "--cue=exp",
             "--extinction=0.0625",
             &format!("--cue-widths={widths}"),
             &format!("--backend={backend}"),
-            "--reference-points=300",
-            "--prepare-reps=1",
-            "--json",
-        ]))
-        .json()
+        ])
     };
     for backend in ["core", "simd"] {
         let worst = run("worst-case", backend);
@@ -257,18 +264,12 @@ fn bench_fits_the_kernel_width_to_the_volume_on_request() {
     // worst case, and still within the tolerance of the exact model (slice points) and of the
     // closed form, on both backends; `fvr render` takes the option too.
     let run = |widths: &str, backend: &str| {
-        fvr_s(&s(&[
-            "bench",
+        bench_json(&[
             "--phantom=blobs:48",
             "--views=4",
-            "--tolerance=1e-6",
             &format!("--widths={widths}"),
             &format!("--backend={backend}"),
-            "--reference-points=300",
-            "--prepare-reps=1",
-            "--json",
-        ]))
-        .json()
+        ])
     };
     for backend in ["core", "simd"] {
         let worst = run("worst-case", backend);
