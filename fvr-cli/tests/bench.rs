@@ -331,6 +331,7 @@ fn bench_sweeps_the_kernel_width() {
     // `--sweep-width`: one configuration per width, that width exactly, its error measured
     // against the exact model and the closed form whatever it reaches, falling with the width
     // down to the f32 floor; bad widths and a classic --kernel are usage errors.
+    let svg = std::env::temp_dir().join(format!("fvr-width-sweep-{}.svg", std::process::id()));
     let j = fvr_s(&s(&[
         "bench",
         "--phantom=blobs:32",
@@ -338,9 +339,18 @@ fn bench_sweeps_the_kernel_width() {
         "--sweep-width=3,4,5,6",
         "--reference-points=400",
         "--prepare-reps=1",
+        &format!("--svg={}", svg.display()),
         "--json",
     ]))
     .json();
+    // The curve runs along the error axis, each point labelled with its width.
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let labels: Vec<usize> = ["w3<", "w4<", "w5<", "w6<"]
+        .iter()
+        .map(|w| text.find(w).unwrap_or_else(|| panic!("{w} missing")))
+        .collect();
+    assert!(labels.windows(2).all(|p| p[0] < p[1]), "{labels:?}");
+    std::fs::remove_file(&svg).unwrap();
     let results = j["results"].as_array().unwrap();
     assert_eq!(results.len(), 4, "{j}");
     let mut last = f64::INFINITY;

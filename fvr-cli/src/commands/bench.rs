@@ -1165,7 +1165,9 @@ fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
             .filter(|r| (r.n, r.precision, r.backend, r.threads) == *key)
             .filter(|r| r.error.or(r.error_closed_form).is_some_and(|e| e > 0.0))
             .collect();
-        line.sort_by(|a, b| b.tolerance.total_cmp(&a.tolerance));
+        // Along the error axis (a tolerance sweep and a width sweep alike).
+        let error_of = |r: &BenchResult| r.error.or(r.error_closed_form).unwrap_or(1.0);
+        line.sort_by(|a, b| error_of(b).total_cmp(&error_of(a)));
         let coords: Vec<String> = line
             .iter()
             .map(|r| {
@@ -1181,12 +1183,13 @@ fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
             let e = r.error.or(r.error_closed_form).unwrap_or(1.0);
             out.push_str(&format!(
                 "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3.5\" fill=\"{colour}\"/>\n\
-                 <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">{:.0e}</text>\n",
+                 <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">{:.0e} w{}</text>\n",
                 px(e),
                 py(r.ms_per_view),
                 px(e) + 5.0,
                 py(r.ms_per_view) - 5.0,
-                r.tolerance
+                r.tolerance,
+                r.kernel_width
             ));
         }
         let ly = top + 16.0 + 18.0 * si as f64;
