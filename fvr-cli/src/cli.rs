@@ -104,6 +104,8 @@ const BENCH_EXAMPLES: &str = "\
 Examples:
   fvr bench --phantom blobs:128 --views 64 --tolerance 3e-4 --threads 2 --json
   fvr bench --phantom blobs:128 --sweep-tolerance 1e-2,1e-3,3e-4,1e-6 --svg curve.svg
+  fvr bench --phantom blobs:128 --views 64 --sweep-width 3,4,5,6,7,8,9 --svg widths.svg
+  fvr bench --phantom blobs:128 --views 64 --tolerance 1e-6 --widths fitted --threads 2
   fvr bench --phantom blobs:64 --sweep-backend core,simd --sweep-threads 1,2
   fvr bench --phantom blobs:64 --sweep-precision f32,q31,q15 --tolerance 1e-3
   fvr bench --phantom blobs:64 --precision q15 --cue exp --extinction 0.03 --json
@@ -114,13 +116,15 @@ Examples:
 Views: V_i = (r cos phi, r sin phi, z), z = 1 - (2i+1)/K, r = sqrt(1 - z^2), phi = i pi (3 -
 sqrt 5) (the peer benchmark's), up hint (0,1,0), or (0,0,1) when |V_y| > 0.99; images N x N
 (the largest dim; --size to change). ms_per_view is the median over the K views of slice +
-inverse 2D FFT + crop (one render call each, after one untimed warm-up view). error is the
-relative L2 error of view 0's slice values at random points (--reference-points, not on the
-Nyquist row or column) against a float64 brute-force DTFT of the exact model, which by
-Parseval estimates the image error; for the phantom error_closed_form compares the image with
-the blobs' closed form (plain and exp cues). The fixed-point precisions (q31, q15) plan with
-their roundoff floor (q15 cannot be asked for less than about 7e-4) and run on the core
-backend; in a sweep, a tolerance a precision cannot reach is skipped with a note.";
+inverse 2D FFT + crop (one render call each, after one untimed warm-up view); batch_ms_per_view
+is the same views rendered as batches of 64 (each view whole on one thread), wall time per
+view, the median of three passes. error is the relative L2 error of view 0's slice values at
+random points (--reference-points, not on the Nyquist row or column) against a float64
+brute-force DTFT of the exact model, which by Parseval estimates the image error; for the
+phantom error_closed_form compares the image with the blobs' closed form (plain and exp cues).
+The fixed-point precisions (q31, q15) plan with their roundoff floor (q15 cannot be asked for
+less than about 7e-4) and run on the core backend; in a sweep, a tolerance a precision cannot
+reach is skipped with a note.";
 
 const INFO_EXAMPLES: &str = "\
 Examples:
