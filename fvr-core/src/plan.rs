@@ -1414,7 +1414,11 @@ fn search(
         KernelFamily::ExpSemicircle | KernelFamily::Prolate => {}
     }
     // Widths whose default shape misses eps by far are skipped untuned; the first width within
-    // reach is tuned, and the search stops at the first tuned plan that meets eps.
+    // reach is tuned, and the search stops at the first tuned plan that meets eps. "Within
+    // reach" is 8x: tuning gained up to 4.2x over FINUFFT's shape (ES w 6 on 20x18x22: 2.4e-6
+    // -> 5.6e-7), so at 4x a tolerance of 5.7e-7 skipped w 6 and took w 7; the wider reach
+    // costs one more tuning at some tolerances (planning 128^3 took 27-71 ms, now 33-87 ms).
+    const REACH: f64 = 8.0;
     let mut best: Option<Plan> = None;
     for width in 2..=MAX_WIDTH {
         let beta0 = default_beta(width, sigma);
@@ -1423,7 +1427,7 @@ fn search(
             width,
             beta: beta0,
         })?;
-        let plan = if first.estimate.total() <= 4.0 * eps || width == MAX_WIDTH {
+        let plan = if first.estimate.total() <= REACH * eps || width == MAX_WIDTH {
             tune_beta(family, width, beta0, candidate)?
         } else {
             first
@@ -1711,6 +1715,16 @@ mod tests {
             let e = p.estimate().total();
             assert!(e < last || e < 4e-7, "w {w}: {e:.2e} after {last:.2e}");
             last = e;
+            // A tolerance just above what this width reaches gets no wider kernel (the search
+            // tunes every width whose default shape is within reach of it).
+            if (3..=8).contains(&w) {
+                let searched = Plan::new(dims, &PlanRequest::tolerance(e * 1.01)).unwrap();
+                assert!(
+                    searched.kernel().width <= w,
+                    "w {w}: search took {}",
+                    searched.kernel().width
+                );
+            }
         }
         // At the width a tolerance's search settles on, the requested width is as good.
         for eps in [1e-3, 1e-4, 1e-5] {
