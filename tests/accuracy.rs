@@ -285,6 +285,22 @@ fn fitted_kernel_widths_meet_the_tolerance_for_their_volume() {
                 r.render_frame(&frame, &mut img),
                 Err(Error::ToleranceUnreachable { .. })
             ));
+            // Views that rest on the plain weights are judged the same way (the linear cue).
+            let linear = Frame {
+                cue: DepthCue::Linear {
+                    average: 1.0,
+                    slope: -0.01,
+                },
+                ..frame
+            };
+            assert!(matches!(
+                render(&s, &linear, &mut img, &mut ws),
+                Err(Error::ToleranceUnreachable { .. })
+            ));
+            assert!(matches!(
+                r.render_frame(&linear, &mut img),
+                Err(Error::ToleranceUnreachable { .. })
+            ));
             let lenient = Plan::new(
                 dims,
                 &PlanRequest {

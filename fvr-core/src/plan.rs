@@ -148,8 +148,9 @@ pub struct PlanRequest {
     /// or `None` (the default) for any volume. With a profile the kernel is the narrowest
     /// whose *data-aware* estimate for that profile meets the tolerance, instead of the worst
     /// case over all volumes: fewer taps when the volume's energy stays off its box faces
-    /// (the gridding error is least at the centre). Every plain view of such a plan is then
-    /// judged by its spectrum's own data-aware estimate and refused when it misses
+    /// (the gridding error is least at the centre). Every view of such a plan that rests on
+    /// the plain weights (all but exponentially cued ones, judged by their own tables) is then
+    /// judged by its spectra's own data-aware estimate and refused when it misses
     /// ([`Plan::check_plain_view`]), so a spectrum of another volume cannot pass silently.
     pub profile: Option<EnergyProfile>,
 }

@@ -109,12 +109,16 @@ pub fn render_channels(
         }
         cue => cue,
     };
+    // A kernel fitted to one volume: every view but an exponential one (judged by its own
+    // tables below) rests on the plain weights, judged by the spectra's own profiles.
+    if !matches!(cue, DepthCue::Exponential { .. }) {
+        plan.check_plain_view(estimate)?;
+    }
     // Each cue's kernels live in their own (not inlined) function, so a frame's stack holds only
     // what its cue needs (the jets' tables alone take ~70 KB).
     match cue {
         DepthCue::None => {
             estimate = view_estimate(spectra.iter().copied(), &cue, dir, None);
-            plan.check_plain_view(estimate)?;
             f32_plain(&mut job, plan, light, dir)?
         }
         DepthCue::Exponential { extinction: r } => {

@@ -710,11 +710,13 @@ fn build_job(
         }
         cue => cue,
     };
+    // As fvr-core: under a kernel fitted to one volume, every view but an exponential one
+    // rests on the plain weights, judged by the spectra's own profiles.
+    if !matches!(cue, DepthCue::Exponential { .. }) {
+        plan.check_plain_view(estimate)?;
+    }
     let (kernels, shade, jet_light) = match cue {
-        DepthCue::None => {
-            plan.check_plain_view(estimate)?;
-            (Kernels::Plain, shading(0.0), None)
-        }
+        DepthCue::None => (Kernels::Plain, shading(0.0), None),
         DepthCue::Exponential { extinction: r } => {
             // The view's own data-aware estimate from the tables it renders with, judged by
             // fvr-core's rule (`Plan::check_exponential_view`).
