@@ -230,8 +230,8 @@ pub struct RenderOpts {
     pub best_effort: bool,
     /// The plan's kernel width: worst-case (the tolerance holds for any volume of these
     /// dimensions), or fitted to this volume's energy profile (fewer taps when its energy
-    /// stays off the box faces; every plain view is then checked against its own data-aware
-    /// estimate and refused if it misses)
+    /// stays off the box faces; every view but an exponentially cued one, which has its own
+    /// check, is then judged by its spectra's own data-aware estimate and refused if it misses)
     #[arg(long, value_enum, default_value_t = WidthsArg::WorstCase)]
     pub widths: WidthsArg,
     /// Kernel widths of exponentially cued views: worst-case (the same for every volume, so
@@ -550,6 +550,16 @@ pub enum KernelArg {
 pub enum WidthsArg {
     WorstCase,
     Fitted,
+}
+
+impl WidthsArg {
+    /// The option value, as reports print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            WidthsArg::WorstCase => "worst-case",
+            WidthsArg::Fitted => "fitted",
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -782,8 +782,7 @@ impl<'a> Engine<'a> {
         let channels = self.channels();
         let mut reports = Vec::with_capacity(frames.len());
         for (f, img) in frames.iter().zip(images.iter_mut()) {
-            let n = (f.size.width * f.size.height).max(1);
-            let mut views: Vec<&mut [f32]> = img.chunks_mut(n).take(channels).collect();
+            let mut views = fvr_simd::render::channel_images(f, img, channels);
             reports.push(self.render(f, &mut views)?);
         }
         Ok(reports)
@@ -841,8 +840,7 @@ pub fn render_frames(
         .map_err(|e| render_failure(e, &frames[0]))?;
     let (dims, channels) = (engine.dims(), engine.channels());
     for ((frame, report), image) in frames.iter().zip(&reports).zip(views.iter_mut()) {
-        let n = (frame.size.width * frame.size.height).max(1);
-        let mut chans: Vec<&mut [f32]> = image.chunks_mut(n).take(channels).collect();
+        let mut chans = fvr_simd::render::channel_images(frame, image, channels);
         finish_frame(frame, look, report, dims, &mut chans)?;
     }
     Ok(reports)

@@ -3,6 +3,7 @@
 //! The structures here are the JSON schema; [`Report::text`] renders the same facts for people.
 //! Sizes are exact bytes in JSON and binary units in text; times are seconds.
 
+use crate::cli::WidthsArg;
 use crate::colour::Emission;
 use crate::failure::Failure;
 use crate::look::Look;
@@ -92,10 +93,11 @@ impl PlanReport {
             tolerance: plan.tolerance(),
             max_extinction: plan.max_extinction(),
             widths: if plan.profile().is_some() {
-                "fitted"
+                WidthsArg::Fitted
             } else {
-                "worst-case"
-            },
+                WidthsArg::WorstCase
+            }
+            .name(),
             background,
             background_from: if given {
                 "--background"
@@ -532,7 +534,7 @@ fn plan_lines(out: &mut String, p: &PlanReport) {
             p.precision,
             p.roundoff_error,
             p.tolerance,
-            if p.widths == "fitted" {
+            if p.widths == WidthsArg::Fitted.name() {
                 "; width fitted to this volume's energy profile"
             } else {
                 ""

@@ -298,6 +298,39 @@ impl PixelOps for Q15 {
     }
 }
 
+/// `Err(ImageOverflow)` at the first pixel of the `camera`'s image that is infinite or NaN: a
+/// finite spectrum can still give pixels beyond f32 (sums of samples near its range, or the
+/// weights of a best-effort view at an extinction far past the plan's), and such an image is
+/// an error, not a result. Every f32 renderer checks its images with this.
+pub fn check_finite(image: &[f32], camera: &Camera) -> Result<(), Error> {
+    let w = camera.size.width;
+    let n = (w * camera.size.height).min(image.len());
+    match first_non_finite(&image[..n]) {
+        Some(i) => Err(Error::ImageOverflow {
+            row: i / w,
+            col: i % w,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The index of the first value that is infinite or NaN. One pass of lane-wise sums of
+/// `0 * v` (NaN exactly for those, and vectorised), the search only when there is one.
+pub fn first_non_finite(values: &[f32]) -> Option<usize> {
+    let chunks = values.chunks_exact(8);
+    let tail = chunks.remainder();
+    let mut acc = [0.0f32; 8];
+    for c in chunks {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += *v * 0.0;
+        }
+    }
+    if acc.iter().all(|a| *a == 0.0) && tail.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    values.iter().position(|v| !v.is_finite())
+}
+
 /// Turns the slice at the front of `workspace` into the image, adding `background` times the
 /// cue-weighted chord `integral w(t) dt` through the volume's box of `dims`.
 pub fn synthesize(
@@ -539,4 +572,48 @@ fn finish_fixed<P: Copy>(
         }
     }
     top
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{check_finite, first_non_finite};
+    use crate::camera::{Camera, ImageSize, View};
+
+    #[test]
+    fn first_non_finite_finds_every_kind_anywhere() {
+        for len in [0, 1, 7, 8, 9, 23, 64] {
+            let mut clean = [0.0f32; 64];
+            for (i, v) in clean.iter_mut().enumerate() {
+                *v = i as f32 * -1.5e30;
+            }
+            assert_eq!(first_non_finite(&clean[..len]), None, "len {len}");
+            for at in 0..len {
+                for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+                    let mut v = clean;
+                    v[at] = bad;
+                    if at + 1 < len {
+                        v[len - 1] = f32::INFINITY;
+                    }
+                    assert_eq!(first_non_finite(&v[..len]), Some(at), "len {len} at {at}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn check_finite_names_the_pixel_and_ignores_the_rest_of_the_buffer() {
+        let size = ImageSize {
+            width: 5,
+            height: 4,
+        };
+        let cam = Camera::new(&View::along([0.0, 0.0, 1.0]), size, [4, 4, 4]).unwrap();
+        let mut image = [1.0f32; 24];
+        image[22] = f32::NAN;
+        assert_eq!(check_finite(&image, &cam), Ok(()));
+        image[13] = f32::INFINITY;
+        assert_eq!(
+            check_finite(&image, &cam),
+            Err(crate::Error::ImageOverflow { row: 2, col: 3 })
+        );
+    }
 }

@@ -179,16 +179,7 @@ impl Channels<'_, '_, '_> {
                 self.workspace,
                 image,
             )?;
-            // A finite spectrum can still give pixels beyond f32: sums of samples near its
-            // range, or weights of a best-effort view at an extinction far past the plan's.
-            let w = self.camera.size.width;
-            let n = w * self.camera.size.height;
-            if let Some(i) = image[..n].iter().position(|v| !v.is_finite()) {
-                return Err(Error::ImageOverflow {
-                    row: i / w,
-                    col: i % w,
-                });
-            }
+            crate::image::check_finite(image, self.camera)?;
         }
         Ok(())
     }

@@ -383,10 +383,10 @@ fn prepare_engine(
                     for jy in 0..rows {
                         z_lines_gathered(&mut sheets, jy, row, nz, &*zfft, &t.pz, s);
                     }
-                    let finite = sheets
-                        .iter()
-                        .all(|p| p.iter().all(|z| z.re.is_finite() && z.im.is_finite()));
-                    if !finite {
+                    let overflowed = sheets.iter().any(|p| {
+                        fvr_core::image::first_non_finite(bytemuck::cast_slice(&p[..])).is_some()
+                    });
+                    if overflowed {
                         s.overflow = f32x8::splat(f32::NAN);
                     }
                     return;

@@ -296,16 +296,8 @@ impl<'a> Renderer<'a> {
         let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
         let (job, report) = build_job(&self.spectra, plan, frame, light, camera, &mut self.lsq)?;
         self.run_view(&camera, Some(&mut *images), Stages::ALL, &job)?;
-        // As fvr-core: a finite spectrum can still give pixels beyond f32 (weights of a view
-        // at an extinction far past the plan's), and such an image is an error, not a result.
-        let w = camera.size.width;
         for image in images.iter() {
-            if let Some(i) = first_non_finite(&image[..w * camera.size.height]) {
-                return Err(Error::ImageOverflow {
-                    row: i / w,
-                    col: i % w,
-                });
-            }
+            fvr_core::image::check_finite(image, &camera)?;
         }
         Ok(report)
     }
@@ -1057,22 +1049,9 @@ where
     }
 }
 
-/// The index of the first pixel that is infinite or NaN: one vector pass (`0 * v` is NaN
-/// exactly for those), the search only when there is one.
-fn first_non_finite(image: &[f32]) -> Option<usize> {
-    let chunks = image.chunks_exact(8);
-    let tail = chunks.remainder();
-    let acc = chunks.fold(f32x8::splat(0.0), |a, c| {
-        a + f32x8::new(c.try_into().unwrap_or([0.0; 8])) * 0.0
-    });
-    if acc.to_array().iter().all(|v| *v == 0.0) && tail.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    image.iter().position(|v| !v.is_finite())
-}
-
-/// Frame `f`'s channel images inside one batch image (channel `c` at `c * width * height`).
-fn channel_images<'i>(f: &Frame, img: &'i mut [f32], channels: usize) -> Vec<&'i mut [f32]> {
+/// Frame `f`'s channel images inside one image of a [`Renderer::render_batch`] batch (channel
+/// `c` at `c * width * height`): the layout the batch writes, for callers that read it back.
+pub fn channel_images<'i>(f: &Frame, img: &'i mut [f32], channels: usize) -> Vec<&'i mut [f32]> {
     let n = f.size.width * f.size.height;
     img.chunks_mut(n.max(1)).take(channels).collect()
 }
@@ -1118,28 +1097,5 @@ fn symmetrise(
         }
         s[at(0, hr)] = Complex32::new(s[at(0, hr)].re, 0.0);
         s[at(nyq, hr)] = Complex32::new(corner, 0.0);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::first_non_finite;
-
-    #[test]
-    fn first_non_finite_finds_every_kind_anywhere() {
-        for len in [0, 1, 7, 8, 9, 23, 64] {
-            let clean: Vec<f32> = (0..len).map(|i| i as f32 * -1.5e30).collect();
-            assert_eq!(first_non_finite(&clean), None, "len {len}");
-            for at in 0..len {
-                for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
-                    let mut v = clean.clone();
-                    v[at] = bad;
-                    if at + 1 < len {
-                        v[len - 1] = f32::INFINITY;
-                    }
-                    assert_eq!(first_non_finite(&v), Some(at), "len {len} at {at} {bad}");
-                }
-            }
-        }
     }
 }

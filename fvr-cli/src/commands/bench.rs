@@ -352,14 +352,8 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
         source: source_name,
         cue: look.name(),
         cue_weight: look.weight_text(),
-        widths: match cmd.opts.widths {
-            WidthsArg::WorstCase => "worst-case",
-            WidthsArg::Fitted => "fitted",
-        },
-        cue_widths: match cmd.opts.cue_widths {
-            WidthsArg::WorstCase => "worst-case",
-            WidthsArg::Fitted => "fitted",
-        },
+        widths: cmd.opts.widths.name(),
+        cue_widths: cmd.opts.cue_widths.name(),
         light: look.light.is_some(),
         views: cmd.views,
         prepare_ms: first.prepare_ms,

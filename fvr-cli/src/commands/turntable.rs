@@ -142,13 +142,13 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
             .collect();
         let images = &mut images[..batch.len()];
         let reports = pipeline::render_frames(&batch, &look, images, &mut engine)?;
-        for (fr, image) in reports.iter().zip(images.iter()) {
+        for ((fr, image), frame) in reports.iter().zip(images.iter_mut()).zip(&batch) {
             let this = CueReport::new(&look, &plan, fr)?;
             cue = Some(match cue {
                 None => this,
                 Some(c) => c.worst(&this),
             });
-            let chans: Vec<&[f32]> = image.chunks(n_px.max(1)).take(channels).collect();
+            let chans = fvr_simd::render::channel_images(frame, image, channels);
             let (nch, image) = output::compose(emission.channels.as_ref(), &chans, n_px)?;
             channels_out = nch;
             frames.push(image);
