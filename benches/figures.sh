@@ -32,15 +32,19 @@ for r in d["results"]:
 
 header() {
     echo
-    echo "| case | precision | backend | threads | sigma | w view 0 (mean) | error vs exact | ms/view median | ms/view min | batch ms/view | prepare ms |"
-    echo "|---|---|---|---|---|---|---|---|---|---|---|"
+    echo "| case | precision | backend | threads | sigma | w view 0 (mean) | error vs exact | ms/view median | ms/view min | batch ms/view | prepare ms | envelope ms |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 }
 
 if [[ $section == all || $section == speed ]]; then
     echo "## N = 128, sigma = 2, 256^2 slice grid, 64 Fibonacci views"
     header
     row "plain, eps 3e-4" --phantom blobs:128 --views 64 --tolerance 3e-4 --sweep-threads 1,2
+    row "plain, eps 3e-4, every slice point (--band full)" --phantom blobs:128 --views 64 \
+        --tolerance 3e-4 --band full --threads 2
     row "plain, eps 1e-6" --phantom blobs:128 --views 64 --tolerance 1e-6 --sweep-threads 1,2
+    row "plain, eps 1e-6, every slice point (--band full)" --phantom blobs:128 --views 64 \
+        --tolerance 1e-6 --band full --threads 2
     row "plain, eps 1e-6, width fitted to the volume" --phantom blobs:128 --views 64 \
         --tolerance 1e-6 --widths fitted --sweep-threads 1,2
     row "exp R N = 2, eps 1e-6" --phantom blobs:128 --views 64 --tolerance 1e-6 \

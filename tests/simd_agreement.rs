@@ -861,3 +861,153 @@ fn batch_renders_each_frame_as_alone() {
         assert!(rd.render_batch(&[], &mut []).unwrap().is_empty());
     }
 }
+
+/// The band (`fvr_simd::band`): plain views of a spectrum with a recorded envelope leave out
+/// the slice points whose bound fits in the tolerance the kernel leaves free. On smooth blobs
+/// most views do, and every image stays within the tolerance of the exact model with its
+/// estimate (which then includes the band's bound) within it too; on the full-band sphere and
+/// slab every image stays within the tolerance whatever the band does; an image cropped to a
+/// corner of its projection (so the bound of what was left out is large against the image)
+/// fails the check and is rendered whole, bitwise the band-off image.
+#[test]
+fn band_leaves_out_only_what_the_tolerance_allows() {
+    let dims = [32, 32, 32];
+    let blobs = random_blobs(dims, 6, 41);
+    let smooth = sample_blobs(dims, &blobs);
+    let hard = sphere_and_slab(dims);
+    let views = test_views(4, 17);
+    for (name, volume) in [("blobs", &smooth), ("sphere and slab", &hard)] {
+        for eps in [1e-3, 1e-4] {
+            let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+            let mut spec = fvr_simd::prepare(&plan, volume, Background::Value(0.0), 2).unwrap();
+            spec.record_envelope(2);
+            for threads in [1, 2] {
+                let mut r = fvr_simd::Renderer::new(&spec, threads).unwrap();
+                let mut cut = 0;
+                for view in &views {
+                    let size = covering_size(view, dims);
+                    let mut img = vec![0.0f32; size.width * size.height];
+                    let frame = fvr_core::Frame::plain(*view, size);
+                    let report = r.render_frame(&frame, &mut img).unwrap();
+                    let want = exact_image(volume, dims, &report.camera, 0.0);
+                    let e = rel_l2(&img, &want);
+                    assert!(e <= eps, "{name} eps {eps:e} {view:?}: error {e:.2e}");
+                    assert!(
+                        report.estimate <= eps,
+                        "{name}: estimate {:.2e}",
+                        report.estimate
+                    );
+                    if let Some(rho) = report.band {
+                        assert!(rho > 0.0 && rho < 0.87, "{name}: radius {rho}");
+                        cut += 1;
+                    }
+                    // fvr-core runs the same band from the same envelope.
+                    let core_spec = spec.spectrum().unwrap();
+                    let mem = plan.memory_for_view(view, size).unwrap();
+                    let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
+                    let mut core_img = vec![0.0f32; size.width * size.height];
+                    let core_report =
+                        fvr_core::render(&core_spec, &frame, &mut core_img, &mut ws).unwrap();
+                    assert_eq!(core_report.band, report.band, "{name} eps {eps:e} {view:?}");
+                    let e = rel_l2(&core_img, &want);
+                    assert!(
+                        e <= eps,
+                        "{name} eps {eps:e} {view:?}: fvr-core error {e:.2e}"
+                    );
+                }
+                if name == "blobs" {
+                    assert!(cut * 2 >= views.len(), "eps {eps:e}: only {cut} views cut");
+                }
+            }
+        }
+    }
+    // A blob off to a corner seen through a 6 x 6 crop of the centre: the image holds almost
+    // none of the slice's energy, the check fails, the view is rendered whole.
+    let corner = sample_blobs(
+        dims,
+        &[Blob {
+            amp: 1.0,
+            centre: [9.0, 9.0, 9.0],
+            sigma: 2.0,
+        }],
+    );
+    let plan = Plan::new(dims, &PlanRequest::tolerance(1e-3)).unwrap();
+    let mut spec = fvr_simd::prepare(&plan, &corner, Background::Value(0.0), 1).unwrap();
+    spec.record_envelope(1);
+    let mut r = fvr_simd::Renderer::new(&spec, 1).unwrap();
+    let size = ImageSize {
+        width: 6,
+        height: 6,
+    };
+    let view = View::along([0.2, 0.3, 0.93]);
+    let frame = fvr_core::Frame::plain(view, size);
+    let mut banded = vec![0.0f32; 36];
+    let mut whole = vec![0.0f32; 36];
+    let mut any_cut = false;
+    for up in [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]] {
+        let frame = fvr_core::Frame {
+            view: View { up, ..view },
+            ..frame
+        };
+        r.set_band(true);
+        let kept = r.render_frame(&frame, &mut banded).unwrap().band;
+        r.set_band(false);
+        r.render_frame(&frame, &mut whole).unwrap();
+        if kept.is_none() {
+            assert_eq!(banded, whole, "a view rendered whole is the band-off image");
+        } else {
+            any_cut = true;
+        }
+    }
+    assert!(!any_cut, "a 6 x 6 crop kept a band");
+    assert_eq!(
+        r.band_misses(),
+        2,
+        "both views chose a band and missed the check"
+    );
+}
+
+/// The band on exponentially cued views (bounds from the view's complex tables): blobs at
+/// R N = 2, both backends within the tolerance of the closed-form image, the same band, and
+/// most views cut.
+#[test]
+fn band_serves_the_exponential_cue() {
+    let dims = [32, 32, 32];
+    let blobs = random_blobs(dims, 6, 41);
+    let volume = sample_blobs(dims, &blobs);
+    let r = 2.0 / 32.0;
+    let views = test_views(4, 23);
+    for eps in [1e-3, 1e-4] {
+        let req = PlanRequest {
+            max_extinction: r,
+            ..PlanRequest::tolerance(eps)
+        };
+        let plan = Plan::new(dims, &req).unwrap();
+        let mut spec = fvr_simd::prepare(&plan, &volume, Background::Value(0.0), 2).unwrap();
+        spec.record_envelope(2);
+        let core_spec = spec.spectrum().unwrap();
+        let mut renderer = fvr_simd::Renderer::new(&spec, 2).unwrap();
+        let mut cut = 0;
+        for view in &views {
+            let size = covering_size(view, dims);
+            let frame = fvr_core::Frame {
+                cue: fvr_core::DepthCue::Exponential { extinction: r },
+                ..fvr_core::Frame::plain(*view, size)
+            };
+            let mut img = vec![0.0f32; size.width * size.height];
+            let report = renderer.render_frame(&frame, &mut img).unwrap();
+            let want = closed_form_image(&blobs, &report.camera, r);
+            let e = rel_l2(&img, &want);
+            assert!(e <= eps, "eps {eps:e} {view:?}: error {e:.2e}");
+            let mem = plan.memory_for_view(view, size).unwrap();
+            let mut ws = vec![Complex32::new(0.0, 0.0); mem.workspace];
+            let mut core_img = vec![0.0f32; size.width * size.height];
+            let core_report = fvr_core::render(&core_spec, &frame, &mut core_img, &mut ws).unwrap();
+            assert_eq!(core_report.band, report.band);
+            let e = rel_l2(&core_img, &want);
+            assert!(e <= eps, "eps {eps:e} {view:?}: fvr-core error {e:.2e}");
+            cut += report.band.is_some() as usize;
+        }
+        assert!(cut * 2 >= views.len(), "eps {eps:e}: only {cut} views cut");
+    }
+}

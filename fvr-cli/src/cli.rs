@@ -320,6 +320,12 @@ pub struct PlannedOpts {
     /// Worker threads of the simd backend [default: the available cores]
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
+    /// Slice points of plain views (simd backend): fitted leaves out those whose bound,
+    /// from the spectrum's radial envelope (one extra pass at prepare), fits in the share of
+    /// the tolerance the kernel leaves free, checked against each image made (a view that
+    /// misses is rendered whole); full renders every point
+    #[arg(long, value_enum, default_value_t = BandArg::Fitted)]
+    pub band: BandArg,
 }
 
 #[derive(Args, Debug)]
@@ -563,6 +569,12 @@ impl WidthsArg {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BandArg {
+    Fitted,
+    Full,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum EndianArg {
     Little,
     Big,
@@ -632,6 +644,7 @@ impl PlannedOpts {
             precision: Precision::F32,
             backend: Some(Backend::Core),
             threads: None,
+            band: BandArg::Fitted,
         }
     }
 
@@ -936,6 +949,7 @@ mod tests {
             precision: p,
             backend: b,
             threads: t,
+            band: BandArg::Fitted,
         };
         use Precision::*;
         assert_eq!(o(F32, None, None).backend(), Backend::Simd);

@@ -5,8 +5,8 @@
 //! with one line naming the problem. Nothing here writes a file.
 
 use crate::cli::{
-    Backend, BackgroundArg, EndianArg, InputArgs, KernelArg, Phantom, PlannedOpts, RenderOpts,
-    Scene, SpacingArg, WidthsArg,
+    Backend, BackgroundArg, BandArg, EndianArg, InputArgs, KernelArg, Phantom, PlannedOpts,
+    RenderOpts, Scene, SpacingArg, WidthsArg,
 };
 use crate::colour::{self, Emission};
 use crate::failure::{buffer, Failure};
@@ -566,17 +566,34 @@ pub fn prepare_all(
         let mut out = Vec::with_capacity(k);
         for (i, data) in volumes.into_iter().enumerate() {
             let stage = progress.spinner(&what(i));
-            let s = fvr_simd::prepare(plan, &data, bg, threads)
+            let mut s = fvr_simd::prepare(plan, &data, bg, threads)
                 .map_err(|e| Failure::core("prepare", e))?;
+            if engine.band == BandArg::Fitted {
+                s.record_envelope(threads);
+            }
             stage.finish();
             drop(data);
             out.push(s.into_parts());
         }
         return Ok(Prepared::F32(out));
     }
-    Ok(Prepared::F32(prepare_core::<f32>(
-        plan, volumes, bg, progress,
-    )?))
+    let mut out = prepare_core::<f32>(plan, volumes, bg, progress)?;
+    if engine.band == BandArg::Fitted {
+        for o in &mut out {
+            record_core_envelope(plan, o)?;
+        }
+    }
+    Ok(Prepared::F32(out))
+}
+
+/// Records fvr-core's radial envelope of a prepared f32 spectrum (`--band fitted` on the core
+/// backend).
+pub fn record_core_envelope(plan: &Plan, owned: &mut Owned<f32>) -> Result<(), Failure> {
+    let s = Spectrum::from_meta(plan, &owned.0, owned.1)
+        .map_err(|e| Failure::core("prepare", e))?
+        .with_recorded_envelope();
+    owned.1 = s.meta();
+    Ok(())
 }
 
 /// fvr-core's `prepare_as` in the format `S`, one spectrum per volume, one scratch for all.
@@ -728,11 +745,12 @@ impl<'a> Engine<'a> {
                         workspace: buffer(workspace, Complex32::new(0.0, 0.0), "workspace")?,
                     },
                     Backend::Simd => {
-                        let renderer = fvr_simd::Renderer::channels(
+                        let mut renderer = fvr_simd::Renderer::channels(
                             spectra.iter().copied(),
                             opts.thread_count(),
                         )
                         .map_err(|e| Failure::core("renderer", e))?;
+                        renderer.set_band(opts.band == BandArg::Fitted);
                         Engine::Simd {
                             spectra,
                             renderer: Box::new(renderer),

@@ -113,7 +113,9 @@ fn other_cues_equal_what_they_must() {
     let n = 36;
     let view = [0.4, -0.3, 0.87];
     let blobs = demo_blobs([n; 3]);
-    let (j, plain) = phantom(n, view, &out, &[]);
+    // Every point of the plain views: the identities below are the cues' own, and the band
+    // (which leaves out what the tolerance allows) only serves plain views.
+    let (j, plain) = phantom(n, view, &out, &["--band=full"]);
     assert_eq!(j["cue"]["cue"], "none");
     let (w, h) = side(&j);
     let cam = camera(n, view, w, h);
@@ -127,7 +129,8 @@ fn other_cues_equal_what_they_must() {
     // R = 0 is plain too, for the exponential and Taylor cues (not for the paper's route: its
     // truncated B is not a delta even at R = 0, see below).
     for cue in ["exp", "taylor:4"] {
-        let (_, z) = phantom(n, view, &out, &[&format!("--cue={cue}"), "--extinction=0"]);
+        let cued = format!("--cue={cue}");
+        let (_, z) = phantom(n, view, &out, &[&cued, "--extinction=0", "--band=full"]);
         let e = rel_l2(&z, &plain);
         assert!(e <= 1e-6, "{cue} at R = 0: {e:e}");
     }

@@ -18,6 +18,7 @@
 //!
 //! No allocation, no panics on bad input: every entry point returns [`Error`].
 
+pub mod band;
 pub mod camera;
 pub mod colour;
 pub mod cue;
@@ -50,4 +51,4 @@ pub use render::{
     Frame, FrameReport, Rendered,
 };
 pub use sample::{Precision, Sample, Voxel};
-pub use spectrum::{EnergyProfile, Spectrum, SpectrumMeta};
+pub use spectrum::{EnergyProfile, Envelope, EnvelopeSums, Spectrum, SpectrumMeta};

@@ -9,6 +9,7 @@
 //! formats support the plain view and the exponential cue (the complex-shifted slice), grey or
 //! one image per colour channel, and return each image's block exponent.
 
+use crate::band::{self, Bounds};
 use crate::camera::{Camera, ImageSize, View};
 use crate::cue::{DepthCue, Light};
 use crate::error::{Buffer, Error};
@@ -19,8 +20,11 @@ use crate::kernel::view::{ComplexTable, TapValues};
 use crate::plan::{Plan, Weights};
 pub use crate::plan::{Q15_FLOOR, Q31_FLOOR};
 use crate::sample::Sample;
-use crate::slice::{extract, extract_fixed, jet_size, AxisKernel, Jet, JetAxis, JetView, Weight};
+use crate::slice::{
+    extract_band, extract_fixed, jet_size, AxisKernel, Jet, JetAxis, JetView, Weight,
+};
 use crate::spectrum::Spectrum;
+use crate::spectrum::{envelope_bin_start, ENVELOPE_BINS};
 use num_complex::{Complex32, Complex64};
 
 /// What one image is: where the camera looks, its size, the depth cue and the lighting.
@@ -57,6 +61,9 @@ pub struct FrameReport {
     pub kernel_width: usize,
     /// The estimated relative L2 error of this image.
     pub estimate: f64,
+    /// The radius (cycles per sample, each axis wrapped) past which slice points were left out
+    /// ([`crate::band`]); `None` when every point was rendered.
+    pub band: Option<f64>,
 }
 
 /// Renders `frame` into `image` (row-major, row 0 at the top), using `workspace` (at least
@@ -98,6 +105,8 @@ pub fn render_channels(
         cue: &frame.cue,
         ambient: light.map_or(1.0, |(l, _)| l.ambient),
         workspace,
+        lit: light.is_some(),
+        band: None,
     };
     // Without extinction the exponential and Taylor weights are 1: that is a plain view, and
     // it costs exactly what one does.
@@ -119,7 +128,7 @@ pub fn render_channels(
     match cue {
         DepthCue::None => {
             estimate = view_estimate(spectra.iter().copied(), &cue, dir, None);
-            f32_plain(&mut job, plan, light, dir)?
+            f32_plain(&mut job, plan, light, dir, estimate)?
         }
         DepthCue::Exponential { extinction: r } => {
             let (width, view) = f32_exponential(&mut job, plan, light, dir, r)?;
@@ -140,10 +149,15 @@ pub fn render_channels(
             order,
         } => f32_taylor(&mut job, plan, light, dir, r, order)?,
     }
+    // What a band left out adds its bound (checked against the images made).
+    if let Some((_, left_out)) = job.band {
+        estimate = libm::sqrt(estimate * estimate + left_out);
+    }
     Ok(FrameReport {
         camera,
         kernel_width,
         estimate,
+        band: job.band.map(|(rc2, _)| libm::sqrt(rc2)),
     })
 }
 
@@ -155,6 +169,11 @@ struct Channels<'a, 'b, 'c> {
     cue: &'a DepthCue,
     ambient: f64,
     workspace: &'b mut [Complex32],
+    /// Whether the frame is lit (a lit view renders every point).
+    lit: bool,
+    /// The band kept: its squared radius and the squared relative error bound of what it left
+    /// out.
+    band: Option<(f64, f64)>,
 }
 
 impl Channels<'_, '_, '_> {
@@ -167,21 +186,73 @@ impl Channels<'_, '_, '_> {
         A: AxisKernel<Offset = f32>,
         A::W: Weight,
     {
-        for (spectrum, image) in self.spectra.iter().zip(self.images.iter_mut()) {
-            extract(spectrum, self.camera, axes, &finish, self.workspace)?;
-            let background = (spectrum.background() as f64 * self.ambient) as f32;
-            let dims = spectrum.plan().dims();
-            synthesize(
-                self.camera,
-                dims,
-                background,
-                self.cue,
-                self.workspace,
-                image,
-            )?;
-            crate::image::check_finite(image, self.camera)?;
+        self.run_band(axes, None, finish)
+    }
+
+    /// [`Channels::run`], leaving out the slice points past the band ([`crate::band`]) of the
+    /// view's kernel tables `tables` when every channel has an envelope and the frame is unlit
+    /// (`budget2`: the squared error the kernel leaves free). The bound of what was left out is
+    /// checked against every image made; if one misses, every channel is rendered again whole.
+    fn run_band<A>(
+        &mut self,
+        axes: [&A; 3],
+        tables: Option<([&dyn TapValues; 3], f64)>,
+        finish: impl Fn(&<A::W as Weight>::Acc, [f64; 3]) -> Complex32,
+    ) -> Result<(), Error>
+    where
+        A: AxisKernel<Offset = f32>,
+        A::W: Weight,
+    {
+        let camera = self.camera;
+        let bounds = |s: &Spectrum, t: [&dyn TapValues; 3]| {
+            s.envelope().map(|e| Bounds::new(e, s.plan().grid(), t))
+        };
+        let mut rc2 = match tables {
+            Some((t, budget2))
+                if !self.lit && self.spectra.iter().all(|s| s.envelope().is_some()) =>
+            {
+                let first = self
+                    .spectra
+                    .iter()
+                    .filter_map(|s| bounds(s, t))
+                    .map(|b| band::cut_bin(&b, camera.lu, camera.lv, budget2))
+                    .max()
+                    .unwrap_or(ENVELOPE_BINS);
+                (first < ENVELOPE_BINS).then(|| (envelope_bin_start(first), t, budget2))
+            }
+            _ => None,
+        };
+        loop {
+            let mut worst = 0.0f64;
+            for (spectrum, image) in self.spectra.iter().zip(self.images.iter_mut()) {
+                let b = rc2.and_then(|(r, t, _)| bounds(spectrum, t).map(|b| (r, b)));
+                let tail = extract_band(
+                    spectrum,
+                    camera,
+                    axes,
+                    &finish,
+                    self.workspace,
+                    b.as_ref().map(|(r, b)| (*r, b)),
+                )?;
+                let background = (spectrum.background() as f64 * self.ambient) as f32;
+                let dims = spectrum.plan().dims();
+                synthesize(camera, dims, background, self.cue, self.workspace, image)?;
+                crate::image::check_finite(image, camera)?;
+                if b.is_some() {
+                    let n = camera.size.width * camera.size.height;
+                    let energy: f64 = image[..n].iter().map(|&x| x as f64 * x as f64).sum();
+                    worst = worst.max(band::skipped_error2(tail, camera.lu, camera.lv, energy));
+                }
+            }
+            match rc2 {
+                Some((_, _, budget2)) if worst > budget2 => rc2 = None,
+                Some((r, _, _)) => {
+                    self.band = Some((r, worst));
+                    return Ok(());
+                }
+                None => return Ok(()),
+            }
         }
-        Ok(())
     }
 }
 
@@ -247,9 +318,17 @@ pub fn view_estimate<'s, 'a: 's>(
 type Lit = Option<(Light, [f64; 3])>;
 
 #[inline(never)]
-fn f32_plain(job: &mut Channels, plan: &Plan, light: Lit, dir: [f64; 3]) -> Result<(), Error> {
+fn f32_plain(
+    job: &mut Channels,
+    plan: &Plan,
+    light: Lit,
+    dir: [f64; 3],
+    estimate: f64,
+) -> Result<(), Error> {
     let finish = shading(light, dir, 0.0);
-    job.run(plan.axis_tables(), |v, k| finish(*v, k))
+    let t = plan.axis_tables();
+    let free = plan.tolerance() * plan.tolerance() - estimate * estimate;
+    job.run_band(t, Some(([t[0], t[1], t[2]], free)), |v, k| finish(*v, k))
 }
 
 /// The per-axis tables of an exponentially cued f32 view of `spectra` (channels of one plan)
@@ -295,7 +374,13 @@ fn f32_exponential(
 ) -> Result<(Option<usize>, f64), Error> {
     let (axes, estimate) = exponential_tables(job.spectra.iter().copied(), plan, dir, r)?;
     let finish = shading(light, dir, r);
-    job.run([&axes[0], &axes[1], &axes[2]], |v, k| finish(*v, k))?;
+    let free = plan.tolerance() * plan.tolerance() - estimate * estimate;
+    let tables: [&dyn TapValues; 3] = [&axes[0], &axes[1], &axes[2]];
+    job.run_band(
+        [&axes[0], &axes[1], &axes[2]],
+        Some((tables, free)),
+        |v, k| finish(*v, k),
+    )?;
     Ok((axes.iter().map(|a| a.width()).max(), estimate))
 }
 
@@ -665,6 +750,7 @@ where
                 camera,
                 kernel_width: plan.kernel().width,
                 estimate: a_posteriori(plan.estimate().kernel, &job),
+                band: None,
             })
         }
         DepthCue::Exponential { extinction: r } => {
@@ -675,6 +761,7 @@ where
                 camera,
                 kernel_width,
                 estimate: a_posteriori(kernel, &job),
+                band: None,
             })
         }
         _ => Err(Error::Unsupported {

@@ -456,19 +456,44 @@ where
     A: AxisKernel<Offset = f32>,
     A::W: Weight,
 {
+    extract_band(spectrum, camera, axes, finish, slice, None).map(|_| ())
+}
+
+/// [`extract`] leaving out the points past a band ([`crate::band`]): with `band = (rc2,
+/// bounds)`, a point whose wrapped `|k|^2` is at least `rc2` is 0. Returns the sum of the
+/// bounds of the points left out (over this half plane).
+pub fn extract_band<A>(
+    spectrum: &Spectrum,
+    camera: &Camera,
+    axes: [&A; 3],
+    finish: impl Fn(&<A::W as Weight>::Acc, [f64; 3]) -> Complex32,
+    slice: &mut [Complex32],
+    band: Option<(f64, &crate::band::Bounds)>,
+) -> Result<f64, Error>
+where
+    A: AxisKernel<Offset = f32>,
+    A::W: Weight,
+{
     let (lu, lv) = (camera.lu, camera.lv);
     let cols = lu / 2 + 1;
     check_slice(lu, lv, slice.len())?;
     let interp = Interpolator::new(spectrum, axes);
+    let mut tail = 0.0;
     for ib in 0..=lv {
         let fb = row_frequency(ib, lv);
         let row = &mut slice[ib * cols..][..cols];
         for (a, out) in row.iter_mut().enumerate() {
             let k = camera.frequency(a as i64, fb);
+            if let Some((rc2, bounds)) = band {
+                if crate::band::leaves_out(k, rc2, bounds, &mut tail) {
+                    *out = Complex32::new(0.0, 0.0);
+                    continue;
+                }
+            }
             *out = finish(&interp.at(k), k);
         }
     }
-    Ok(())
+    Ok(tail)
 }
 
 fn check_slice(lu: usize, lv: usize, got: usize) -> Result<(), Error> {

@@ -79,6 +79,118 @@ pub struct EnergyProfile {
     pub bins: [[f32; PROFILE_BINS]; 3],
 }
 
+/// Bins of the radial [`Envelope`], uniform in `r^2` over `[0, 3/4]` (`r` the length of a
+/// frequency in cycles per sample, each axis wrapped into `[-1/2, 1/2]`: `r <= sqrt(3)/2`).
+pub const ENVELOPE_BINS: usize = 128;
+
+/// Stored values per envelope chunk: each run of this many consecutive `jx` of a row is
+/// counted at its smallest radius (so a bound must widen its window by `(CHUNK - 1) / Mx`).
+pub const ENVELOPE_CHUNK: usize = 4;
+
+/// The envelope bin of a squared radius `r2` (cycles per sample squared).
+#[inline(always)]
+pub fn envelope_bin(r2: f64) -> usize {
+    // `as` saturates (negative and NaN to 0).
+    ((r2 * (ENVELOPE_BINS as f64 / 0.75)) as usize).min(ENVELOPE_BINS - 1)
+}
+
+/// The squared radius where envelope bin `b` starts.
+pub fn envelope_bin_start(b: usize) -> f64 {
+    b as f64 * (0.75 / ENVELOPE_BINS as f64)
+}
+
+/// How large a spectrum's values are by radius: per [`envelope_bin`], the largest and the mean
+/// `|G(j)|^2` of the stored values. The largest bounds every slice value a view could leave out
+/// (a slice value is a weighted sum of the taps around it, so `|Q(k)| <= sum |w| max |G|` over
+/// the taps, whose radii are within the kernel's half-diagonal of `|k|`); the mean predicts a
+/// view's energy. Recorded by fvr-simd's prepare; `None` where a spectrum was made without it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Envelope {
+    /// `peak[b]`: the largest `|G|^2` counted in bin b (a chunk of [`ENVELOPE_CHUNK`] values at
+    /// its smallest radius).
+    pub peak: [f32; ENVELOPE_BINS],
+    /// `mean[b]`: the mean `|G|^2` of the values counted in bin b (0 where none is).
+    pub mean: [f32; ENVELOPE_BINS],
+}
+
+/// The running sums an [`Envelope`] is made of: add every stored row once (in any order, on
+/// any number of partial sums merged afterwards), then [`EnvelopeSums::finish`].
+#[derive(Clone, Debug)]
+pub struct EnvelopeSums {
+    peak: [f32; ENVELOPE_BINS],
+    sum: [f64; ENVELOPE_BINS],
+    count: [u64; ENVELOPE_BINS],
+}
+
+impl Default for EnvelopeSums {
+    fn default() -> Self {
+        EnvelopeSums {
+            peak: [0.0; ENVELOPE_BINS],
+            sum: [0.0; ENVELOPE_BINS],
+            count: [0; ENVELOPE_BINS],
+        }
+    }
+}
+
+/// The squared frequency of index `j` on an axis of `m` (FFT order), in cycles per sample.
+pub fn frequency2(j: usize, m: usize) -> f64 {
+    let f = if j < m / 2 {
+        j as f64
+    } else {
+        j as f64 - m as f64
+    } / m as f64;
+    f * f
+}
+
+impl EnvelopeSums {
+    /// Adds the stored row `(jy, jz)` of a spectrum on `grid`: its `Mx/2 + 1` values `row`
+    /// (`jx = 0..`). Overflow is the caller's to check (prepare refuses such a spectrum).
+    pub fn add_row(&mut self, grid: [usize; 3], jy: usize, jz: usize, row: &[Complex32]) {
+        let yz = frequency2(jy, grid[1]) + frequency2(jz, grid[2]);
+        for (i, values) in row.chunks(ENVELOPE_CHUNK).enumerate() {
+            let bin = envelope_bin(frequency2(i * ENVELOPE_CHUNK, grid[0]) + yz);
+            let (mut peak, mut sum) = (0.0f32, 0.0f64);
+            for v in values {
+                let n = v.re * v.re + v.im * v.im;
+                peak = peak.max(n);
+                sum += n as f64;
+            }
+            self.add_run(bin, peak, sum, values.len() as u64);
+        }
+    }
+
+    /// Adds `count` values of bin `bin` whose largest `|G|^2` is `peak` and whose sum is `sum`.
+    #[inline]
+    pub fn add_run(&mut self, bin: usize, peak: f32, sum: f64, count: u64) {
+        if let Some(p) = self.peak.get_mut(bin) {
+            *p = p.max(peak);
+            self.sum[bin] += sum;
+            self.count[bin] += count;
+        }
+    }
+
+    /// Adds another partial sum.
+    pub fn merge(&mut self, other: &EnvelopeSums) {
+        for b in 0..ENVELOPE_BINS {
+            self.add_run(b, other.peak[b], other.sum[b], other.count[b]);
+        }
+    }
+
+    /// The envelope of the rows added.
+    pub fn finish(&self) -> Envelope {
+        let mut mean = [0.0f32; ENVELOPE_BINS];
+        for b in 0..ENVELOPE_BINS {
+            if self.count[b] > 0 {
+                mean[b] = (self.sum[b] / self.count[b] as f64) as f32;
+            }
+        }
+        Envelope {
+            peak: self.peak,
+            mean,
+        }
+    }
+}
+
 /// What a spectrum carries besides its data: keep it with stored spectrum data to rebuild the
 /// [`Spectrum`] later with [`Spectrum::from_meta`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,6 +201,8 @@ pub struct SpectrumMeta {
     pub exponent: i32,
     /// The volume's energy profile, if known.
     pub profile: Option<EnergyProfile>,
+    /// The spectrum's radial envelope, if recorded.
+    pub envelope: Option<Envelope>,
 }
 
 /// A spectrum ready for slicing, borrowing its plan and its storage.
@@ -102,9 +216,23 @@ pub struct Spectrum<'a, S: Sample = f32> {
     exponent: i32,
     peak: u64,
     profile: Option<EnergyProfile>,
+    envelope: Option<Envelope>,
 }
 
 impl<'a> Spectrum<'a, f32> {
+    /// The spectrum with its radial [`Envelope`] recorded (one pass over the data): its
+    /// unlit plain and exponentially cued views then leave out the slice points their
+    /// tolerance does not need ([`crate::band`]).
+    pub fn with_recorded_envelope(self) -> Spectrum<'a, f32> {
+        let grid = self.plan.grid();
+        let row = grid[0] / 2 + 1;
+        let mut sums = EnvelopeSums::default();
+        for (r, values) in self.data.chunks_exact(row).enumerate() {
+            sums.add_row(grid, r % grid[1], r / grid[1], values);
+        }
+        self.with_envelope(sums.finish())
+    }
+
     /// Wraps f32 spectrum data prepared earlier (e.g. kept in flash) for `plan`, with the
     /// background value that was split off.
     pub fn from_parts(
@@ -159,6 +287,7 @@ impl<'a, S: Sample> Spectrum<'a, S> {
             exponent,
             peak: S::peak(data),
             profile: None,
+            envelope: None,
         })
     }
 
@@ -168,11 +297,10 @@ impl<'a, S: Sample> Spectrum<'a, S> {
         data: &'a [S::Spec],
         meta: SpectrumMeta,
     ) -> Result<Spectrum<'a, S>, Error> {
-        let s = Spectrum::from_raw(plan, data, meta.background, meta.exponent)?;
-        Ok(match meta.profile {
-            Some(p) => s.with_profile(p),
-            None => s,
-        })
+        let mut s = Spectrum::from_raw(plan, data, meta.background, meta.exponent)?;
+        s.profile = meta.profile;
+        s.envelope = meta.envelope;
+        Ok(s)
     }
 
     /// The background, exponent and profile, to store beside the data.
@@ -181,6 +309,7 @@ impl<'a, S: Sample> Spectrum<'a, S> {
             background: self.background(),
             exponent: self.exponent,
             profile: self.profile,
+            envelope: self.envelope,
         }
     }
 
@@ -189,6 +318,18 @@ impl<'a, S: Sample> Spectrum<'a, S> {
     pub fn with_profile(mut self, profile: EnergyProfile) -> Spectrum<'a, S> {
         self.profile = Some(profile);
         self
+    }
+
+    /// The same spectrum with its radial envelope (fvr-simd's prepare records it).
+    pub fn with_envelope(mut self, envelope: Envelope) -> Spectrum<'a, S> {
+        self.envelope = Some(envelope);
+        self
+    }
+
+    /// The spectrum's radial envelope, when recorded: what lets a view leave out the slice
+    /// points its tolerance does not need.
+    pub fn envelope(&self) -> Option<&Envelope> {
+        self.envelope.as_ref()
     }
 
     /// The volume's energy profile, when known: what the per-view error estimate weights the

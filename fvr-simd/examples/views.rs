@@ -5,7 +5,8 @@
 //! Every render is cold as in `fvr bench` (the other views ran in between); per view the
 //! minimum over `PASSES` passes. With `ONLY`, that one view's slice alone is repeated `PASSES`
 //! times (warm: its footprint stays in cache when it fits L2); `DIR=x,y,z` replaces the views by
-//! `View::along` that direction.
+//! `View::along` that direction; `BAND=full` renders every slice point (default: the band of
+//! `fvr_core::band`, from the envelope recorded after prepare).
 use fvr_core::phantom::{demo_blobs, sample};
 use fvr_core::{Background, Camera, ImageSize, Plan, PlanRequest, View};
 use std::time::Instant;
@@ -32,6 +33,11 @@ fn main() {
         "spectrum storage {alloc:.1} ms, first prepare {:.1} ms",
         t.elapsed().as_secs_f64() * 1e3
     );
+    let t = Instant::now();
+    if std::env::var("BAND").map_or(true, |b| b != "full") {
+        spec.record_envelope(threads);
+    }
+    println!("envelope {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let size = ImageSize {
         width: n,
         height: n,

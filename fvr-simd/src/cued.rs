@@ -27,8 +27,8 @@
 
 use crate::simd::Vector;
 use crate::slice::{
-    evaluate, fold_x, point_frequency, point_multiplier, walk_along_up, walk_block, window_taps,
-    BlockOut, Part, PointFix, PointTaps, TapWeight, Weight, CHUNK,
+    evaluate, fold_x, point_frequency, point_multiplier, skipped, walk_along_up, walk_block,
+    window_taps, BlockOut, Part, PointFix, PointTaps, TapWeight, Weight, CHUNK,
 };
 use fvr_core::kernel::table::MAX_WIDTH;
 use fvr_core::slice::AxisKernel;
@@ -347,11 +347,15 @@ pub(crate) fn fill_block_tables<A, V: Vector, const NV: usize>(
     let mut slot = [0usize; HALF];
     let mut mul = [Complex32::new(1.0, 0.0); HALF];
     let out = o.out;
+    let tail = o.tail;
     let along_up = walk_along_up(camera);
     walk_block(camera, along_up, o.cols.clone(), o.stride, HALF, |pts| {
         let mut n = 0;
         for p in pts {
             let k = point_frequency(camera, p.a as f64 * inv_lu, p.sv);
+            if skipped(&o.band, k, out, o.chan, p.at, tail) {
+                continue;
+            }
             let m = point_multiplier(o.pu, o.pv, &o.shade, p, k);
             if setup.fast_setup(first, k, V::FLOATS * NV, &mut fast[n]) {
                 slot[n] = p.at;

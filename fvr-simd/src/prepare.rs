@@ -24,7 +24,7 @@ use crate::team::{share, Team};
 use crate::vfft::{put_row, row_vectors, take_row, Direction, VPlan};
 use fvr_core::error::Buffer;
 use fvr_core::prepare::{add_row_energy, profile_of};
-use fvr_core::spectrum::PROFILE_BINS;
+use fvr_core::spectrum::{envelope_bin, frequency2, EnvelopeSums, ENVELOPE_BINS, PROFILE_BINS};
 use fvr_core::{Background, Error, Plan, Spectrum, SpectrumMeta};
 use num_complex::Complex32;
 use rustfft::FftPlanner;
@@ -43,6 +43,7 @@ const EMPTY: SpectrumMeta = SpectrumMeta {
     background: 0.0,
     exponent: 0,
     profile: None,
+    envelope: None,
 };
 
 /// Zeroed spectrum storage of `len` values, on transparent huge pages where the system offers
@@ -123,6 +124,42 @@ impl SpectrumBuf {
     /// The background split off.
     pub fn background(&self) -> f32 {
         self.meta.background
+    }
+
+    /// Records the spectrum's radial envelope ([`fvr_core::Envelope`]) on `threads` threads (0:
+    /// one per core): one pass over the spectrum (at N = 128, 2 threads, about a tenth of the
+    /// prepare), after which its renderers leave out the slice points a view's tolerance does
+    /// not need ([`crate::Renderer::set_band`]). Worth it for a spectrum rendered many times;
+    /// a spectrum without it renders every point.
+    pub fn record_envelope(&mut self, threads: usize) {
+        if self.data.len() != self.plan.spectrum_len() {
+            return;
+        }
+        let grid = self.plan.grid();
+        let row = grid[0] / 2 + 1;
+        let plane = row * grid[1];
+        let team = Team::new(threads);
+        let parts = team.threads();
+        let mut sums: Vec<EnvelopeSums> = (0..parts).map(|_| EnvelopeSums::default()).collect();
+        let data = &self.data;
+        let x2: Vec<f64> = (0..row.div_ceil(4))
+            .map(|i| frequency2(4 * i, grid[0]))
+            .collect();
+        team.run(sums.iter_mut().enumerate(), |_, (t, sums)| {
+            let mut acc = EnvelopeAcc::default();
+            for jz in share(grid[2], parts, t) {
+                for (jy, r) in data[jz * plane..][..plane].chunks_exact(row).enumerate() {
+                    let yz = frequency2(jy, grid[1]) + frequency2(jz, grid[2]);
+                    acc.add_row(&x2, yz, r);
+                }
+            }
+            acc.finish(sums);
+        });
+        let mut all = EnvelopeSums::default();
+        for s in &sums {
+            all.merge(s);
+        }
+        self.meta.envelope = Some(all.finish());
     }
 
     /// The storage and what goes with it (background, energy profile), for callers that keep
@@ -250,6 +287,7 @@ struct Scratch {
     b: Vec<f32x8>,
     /// This thread's share of the energy profile (pass 1).
     energy: [[f64; PROFILE_BINS]; 3],
+
     /// Sum of `0 * value` over the spectrum values this thread finished (pass 2): NaN exactly
     /// when one of them is infinite or NaN.
     overflow: f32x8,
@@ -383,6 +421,7 @@ fn prepare_engine(
                     for jy in 0..rows {
                         z_lines_gathered(&mut sheets, jy, row, nz, &*zfft, &t.pz, s);
                     }
+
                     let overflowed = sheets.iter().any(|p| {
                         fvr_core::image::first_non_finite(bytemuck::cast_slice(&p[..])).is_some()
                     });
@@ -420,6 +459,73 @@ fn prepare_engine(
         return Err(Error::SpectrumOverflow);
     }
     Ok(())
+}
+
+/// Per envelope bin, vector partial maxima and sums of `|G|^2` ([`EnvelopeSums::add_row`]
+/// with the horizontal reductions left to the end).
+struct EnvelopeAcc {
+    peak: [f32x8; ENVELOPE_BINS],
+    sum: [f32x8; ENVELOPE_BINS],
+    count: [u64; ENVELOPE_BINS],
+}
+
+impl Default for EnvelopeAcc {
+    fn default() -> Self {
+        EnvelopeAcc {
+            peak: [f32x8::ZERO; ENVELOPE_BINS],
+            sum: [f32x8::ZERO; ENVELOPE_BINS],
+            count: [0; ENVELOPE_BINS],
+        }
+    }
+}
+
+impl EnvelopeAcc {
+    /// [`EnvelopeSums::add_row`] with vectors of 4 values, `x2[i]` the squared x frequency of
+    /// chunk i: the bin's vectors stay in registers while consecutive chunks share it.
+    fn add_row(&mut self, x2: &[f64], yz: f64, row: &[Complex32]) {
+        const _: () = assert!(fvr_core::spectrum::ENVELOPE_CHUNK == 4);
+        let floats: &[f32] = bytemuck::cast_slice(row);
+        let (mut bin, mut peak, mut sum, mut count) = (0, self.peak[0], self.sum[0], 0u64);
+        for (i, &x) in x2.iter().enumerate() {
+            let b = envelope_bin(x + yz);
+            if b != bin {
+                self.put(bin, peak, sum, count);
+                (bin, peak, sum, count) = (b, self.peak[b], self.sum[b], 0);
+            }
+            let v = match floats.get(8 * i..8 * i + 8) {
+                Some(c) => crate::simd::load(c, 0),
+                None => {
+                    // The row's last values (its length need not be a multiple of 4).
+                    let mut a = [0.0f32; 8];
+                    let rest = &floats[(8 * i).min(floats.len())..];
+                    a[..rest.len()].copy_from_slice(rest);
+                    f32x8::new(a)
+                }
+            };
+            let n = v * v;
+            peak = peak.max(n + crate::simd::swap_pairs(n));
+            sum += n;
+            count += (row.len() - 4 * i).min(4) as u64;
+        }
+        self.put(bin, peak, sum, count);
+    }
+
+    #[inline(always)]
+    fn put(&mut self, bin: usize, peak: f32x8, sum: f32x8, count: u64) {
+        self.peak[bin] = peak;
+        self.sum[bin] = sum;
+        self.count[bin] += count;
+    }
+
+    fn finish(&self, out: &mut EnvelopeSums) {
+        for b in 0..ENVELOPE_BINS {
+            let peak = self.peak[b]
+                .to_array()
+                .iter()
+                .fold(0.0f32, |a, &x| a.max(x));
+            out.add_run(b, peak, self.sum[b].reduce_add() as f64, self.count[b]);
+        }
+    }
 }
 
 /// x (real to complex) and y transforms of sample plane `iz`, written into `plane`.
@@ -534,5 +640,36 @@ pub(crate) fn border_median(volume: &[f32], dims: [usize; 3]) -> f32 {
     } else {
         let up = upper.iter().copied().fold(f32::INFINITY, f32::min);
         0.5 * (lower + up)
+    }
+}
+
+#[cfg(test)]
+mod envelope_tests {
+    use super::*;
+
+    /// The vector envelope pass is fvr-core's scalar `EnvelopeSums::add_row` over every row:
+    /// the same peaks (the same f32 products) and means to f32 summation order.
+    #[test]
+    fn vector_envelope_is_the_scalar_one() {
+        let dims = [20, 17, 24];
+        let volume: Vec<f32> = (0..dims.iter().product::<usize>())
+            .map(|i| ((i * 37 % 101) as f32 * 0.01).sin() + (i % 7) as f32 * 0.1)
+            .collect();
+        let plan = Plan::new(dims, &fvr_core::PlanRequest::tolerance(1e-4)).unwrap();
+        let mut spec = prepare(&plan, &volume, Background::Value(0.0), 2).unwrap();
+        spec.record_envelope(2);
+        let got = spec.spectrum().unwrap().envelope().copied().unwrap();
+        let grid = plan.grid();
+        let row = grid[0] / 2 + 1;
+        let mut sums = EnvelopeSums::default();
+        for (r, values) in spec.data().chunks_exact(row).enumerate() {
+            sums.add_row(grid, r % grid[1], r / grid[1], values);
+        }
+        let want = sums.finish();
+        assert_eq!(got.peak, want.peak);
+        for (g, w) in got.mean.iter().zip(&want.mean) {
+            assert!((g - w).abs() <= 1e-5 * w.abs(), "{g} against {w}");
+        }
+        assert!(want.peak.iter().filter(|&&p| p > 0.0).count() > ENVELOPE_BINS / 2);
     }
 }

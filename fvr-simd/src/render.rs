@@ -32,10 +32,11 @@ use crate::lsq::{CueTable, LsAxis};
 use crate::prepare::SpectrumBuf;
 use crate::rfft::RealLine;
 use crate::simd::Vector;
-use crate::slice::{fill_block, BlockOut, Setup, Shading};
+use crate::slice::{fill_block, Band, BlockOut, Setup, Shading};
 use crate::slice::{point_frequency, walk_along_up, walk_block, CHUNK};
 use crate::team::Team;
 use crate::vfft::{row_vectors, Direction, VPlan};
+use fvr_core::band::{self, Bounds};
 use fvr_core::camera::box_chord;
 use fvr_core::error::Buffer;
 use fvr_core::kernel::view::{ComplexTable, TapValues};
@@ -80,6 +81,8 @@ struct Block {
     scratch: Vec<f32x8>,
     /// A copy of `data` kept by the benchmark hooks.
     saved: Vec<f32x8>,
+    /// Per channel, the bounds of the points this block left out ([`fvr_core::band`]).
+    tail: Vec<f64>,
 }
 
 /// Vectors (4 columns each) per column block of the slice. Phase 1 hands the blocks out one at
@@ -194,6 +197,17 @@ pub struct Renderer<'a> {
     lsq: Vec<LsAxis>,
     /// One-thread renderers of [`Renderer::render_batch`], one per thread, made on first use.
     workers: Vec<Renderer<'a>>,
+    /// Whether plain views leave out the points their tolerance does not need.
+    band: bool,
+    /// Per channel, the band bounds of plain views (empty unless every channel has an
+    /// envelope).
+    bounds: Vec<Bounds>,
+    /// Per channel, the bounds of the view being rendered (plain, or its cue's kernels).
+    cut: Vec<Bounds>,
+    /// The band the last [`Renderer::render_channels`] kept (`None`: every point).
+    last_band: Option<f64>,
+    /// Views whose band missed the check and were rendered again whole.
+    band_misses: usize,
 }
 
 impl<'a> Renderer<'a> {
@@ -225,6 +239,11 @@ impl<'a> Renderer<'a> {
         }
         let team = Team::new(threads);
         let t = team.threads();
+        let bounds = spectra
+            .iter()
+            .map(Bounds::plain)
+            .collect::<Option<Vec<_>>>()
+            .unwrap_or_default();
         Ok(Renderer {
             datas: spectra
                 .iter()
@@ -241,7 +260,29 @@ impl<'a> Renderer<'a> {
             pv: Vec::new(),
             lsq: Vec::new(),
             workers: Vec::new(),
+            band: true,
+            bounds,
+            last_band: None,
+            band_misses: 0,
+            cut: Vec::new(),
         })
+    }
+
+    /// Whether plain and exponentially cued views (without light) of spectra with a recorded
+    /// envelope ([`crate::SpectrumBuf::record_envelope`]) leave out the slice points their
+    /// tolerance does not need ([`fvr_core::band`]; on by default). Off, every point is
+    /// rendered.
+    pub fn set_band(&mut self, on: bool) {
+        self.band = on;
+        for w in &mut self.workers {
+            w.band = on;
+        }
+    }
+
+    /// Views so far (batch workers included) whose band missed its check against the image
+    /// made and which were rendered again with every point: each cost about two views.
+    pub fn band_misses(&self) -> usize {
+        self.band_misses + self.workers.iter().map(|w| w.band_misses).sum::<usize>()
     }
 
     /// Threads used per view.
@@ -294,8 +335,58 @@ impl<'a> Renderer<'a> {
             None => None,
         };
         let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
-        let (job, report) = build_job(&self.spectra, plan, frame, light, camera, &mut self.lsq)?;
-        self.run_view(&camera, Some(&mut *images), Stages::ALL, &job)?;
+        let (job, mut report) =
+            build_job(&self.spectra, plan, frame, light, camera, &mut self.lsq)?;
+        // Leave out what the kernel's share of the tolerance leaves room for; check the bound
+        // of what was left out against the image made, and render every point if it misses.
+        let budget2 = plan.tolerance().powi(2) - report.estimate.powi(2);
+        let cut = match (&job.kernels, &job.shade) {
+            _ if !self.band || self.bounds.is_empty() => false,
+            (Kernels::Plain, None) => {
+                self.cut.clone_from(&self.bounds);
+                true
+            }
+            (Kernels::Cue(axes), None) => {
+                let axes: [&dyn TapValues; 3] = [&axes[0], &axes[1], &axes[2]];
+                self.cut.clear();
+                for s in &self.spectra {
+                    // Every channel has an envelope (`bounds` is not empty).
+                    if let Some(env) = s.envelope() {
+                        self.cut.push(Bounds::new(env, plan.grid(), axes));
+                    }
+                }
+                true
+            }
+            _ => false,
+        };
+        let band = if cut {
+            band::choose(&self.cut, camera.lu, camera.lv, budget2)
+        } else {
+            None
+        };
+        self.run_view(&camera, Some(&mut *images), Stages::ALL, &job, band)?;
+        if band.is_some() {
+            let n = frame.size.width * frame.size.height;
+            let worst = images
+                .iter()
+                .enumerate()
+                .map(|(c, img)| {
+                    let energy: f64 = img[..n].iter().map(|&x| x as f64 * x as f64).sum();
+                    let tail: f64 = self.blocks.iter().map(|b| read(b).tail[c]).sum();
+                    band::skipped_error2(tail, camera.lu, camera.lv, energy)
+                })
+                .fold(0.0f64, f64::max);
+            if worst <= budget2 {
+                report.estimate = (report.estimate.powi(2) + worst).sqrt();
+                report.band = band.map(f64::sqrt);
+            } else {
+                self.band_misses += 1;
+                self.run_view(&camera, Some(&mut *images), Stages::ALL, &job, None)?;
+            }
+            self.last_band = band.filter(|_| worst <= budget2);
+        } else {
+            self.last_band = None;
+        }
         for image in images.iter() {
             fvr_core::image::check_finite(image, &camera)?;
         }
@@ -356,7 +447,8 @@ impl<'a> Renderer<'a> {
                 .collect();
         }
         while self.workers.len() < threads {
-            let worker = Renderer::channels(self.spectra.iter().copied(), 1)?;
+            let mut worker = Renderer::channels(self.spectra.iter().copied(), 1)?;
+            worker.band = self.band;
             self.workers.push(worker);
         }
         // Each image is claimed by exactly one thread (the counter hands out each index once);
@@ -414,6 +506,7 @@ impl<'a> Renderer<'a> {
                 columns: false,
             },
             &Job::plain(),
+            None,
         )
     }
 
@@ -435,6 +528,7 @@ impl<'a> Renderer<'a> {
                 columns: false,
             },
             &job,
+            None,
         )
     }
 
@@ -448,9 +542,16 @@ impl<'a> Renderer<'a> {
         frame: &Frame,
         points: &[(usize, usize)],
     ) -> Result<Vec<Complex32>, Error> {
+        // The band this frame renders with, from a render of it; then its slice whole.
+        let n = frame.size.width * frame.size.height;
+        let mut scratch: Vec<Vec<f32>> = self.spectra.iter().map(|_| vec![0.0; n]).collect();
+        let mut imgs: Vec<&mut [f32]> = scratch.iter_mut().map(|v| &mut v[..]).collect();
+        self.render_channels(frame, &mut imgs)?;
+        let band = self.last_band;
         self.bench_slice_frame(frame)?;
         let plan = self.spectra[0].plan();
         let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
+        let inv_lu = 1.0 / camera.lu as f64;
         let lv = camera.lv;
         let mut out = Vec::with_capacity(points.len());
         for &(a, ib) in points {
@@ -469,6 +570,12 @@ impl<'a> Renderer<'a> {
                 .ok_or(bad)?;
             let b = read(lock);
             let row: &[Complex32] = bytemuck::cast_slice(&b.data[ib * b.v..][..b.v]);
+            let sv = fvr_core::slice::row_frequency(ib, lv) as f64 / lv as f64;
+            let k = point_frequency(&camera, a as f64 * inv_lu, sv);
+            if band.is_some_and(|rc2| band::wrapped_r2(k) >= rc2) {
+                out.push(Complex32::new(0.0, 0.0));
+                continue;
+            }
             out.push(row[a - b.cols.start] / (self.pu[a] * self.pv[ib]));
         }
         Ok(out)
@@ -513,6 +620,7 @@ impl<'a> Renderer<'a> {
                 columns: true,
             },
             &Job::plain(),
+            None,
         )
     }
 
@@ -542,6 +650,7 @@ impl<'a> Renderer<'a> {
         images: Option<&mut [&mut [f32]]>,
         stages: Stages,
         job: &Job,
+        band: Option<f64>,
     ) -> Result<(), Error> {
         let (lu, lv) = (camera.lu, camera.lv);
         let (w, h) = (camera.size.width, camera.size.height);
@@ -594,6 +703,8 @@ impl<'a> Renderer<'a> {
             b.v = row_vectors(b.cols.len()).max(1);
             grow(&mut b.data, channels * (lv + 1) * b.v);
             grow(&mut b.scratch, lv * b.v);
+            b.tail.clear();
+            b.tail.resize(channels, 0.0);
         }
         let line = &self.plans[pi].row;
         for r in &mut self.rows {
@@ -621,6 +732,10 @@ impl<'a> Renderer<'a> {
             job,
             stages,
             per: h.div_ceil(threads).max(1),
+            band: band.map(|rc2| Band {
+                rc2,
+                bounds: &self.cut,
+            }),
         };
         let barrier = std::sync::Barrier::new(threads);
         // Per thread, its share of the rows of every channel's image.
@@ -772,6 +887,7 @@ fn build_job(
             camera,
             kernel_width,
             estimate,
+            band: None,
         },
     ))
 }
@@ -808,6 +924,8 @@ struct ViewCtx<'v, 'a> {
     stages: Stages,
     /// Image rows per thread.
     per: usize,
+    /// The plain view's band, if it leaves points out.
+    band: Option<Band<'v>>,
 }
 
 fn read(b: &RwLock<Block>) -> std::sync::RwLockReadGuard<'_, Block> {
@@ -840,6 +958,8 @@ impl ViewCtx<'_, '_> {
                 pu: self.pu,
                 pv: self.pv,
                 shade: self.job.shade,
+                band: self.band,
+                tail: &mut b.tail,
             };
             self.fill(o);
             for c in 0..channels {

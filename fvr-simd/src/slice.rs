@@ -1204,6 +1204,44 @@ pub(crate) struct BlockOut<'o> {
     pub pu: &'o [Complex32],
     pub pv: &'o [Complex32],
     pub shade: Option<Shading>,
+    /// A plain view's band ([`fvr_core::band`]): points past it are 0, their bounds summed into
+    /// `tail` (per channel).
+    pub band: Option<Band<'o>>,
+    pub tail: &'o mut [f64],
+}
+
+/// The band cut of a plain view: squared radius and each channel's bounds.
+#[derive(Clone, Copy)]
+pub(crate) struct Band<'b> {
+    pub rc2: f64,
+    pub bounds: &'b [fvr_core::band::Bounds],
+}
+
+/// Whether point `at` (frequency `k`) lies past the band: then every channel's value there is
+/// written as 0 and its bound added to the channel's `tail` (per channel,
+/// [`fvr_core::band::leaves_out`]).
+#[inline(always)]
+pub(crate) fn skipped(
+    band: &Option<Band>,
+    k: [f64; 3],
+    out: &mut [Complex32],
+    chan: usize,
+    at: usize,
+    tail: &mut [f64],
+) -> bool {
+    let Some(b) = band else {
+        return false;
+    };
+    let r2 = fvr_core::band::wrapped_r2(k);
+    if r2 < b.rc2 {
+        return false;
+    }
+    let bin = fvr_core::spectrum::envelope_bin(r2);
+    for (c, (t, bounds)) in tail.iter_mut().zip(b.bounds).enumerate() {
+        out[c * chan + at] = Complex32::new(0.0, 0.0);
+        *t += bounds.bound2[bin];
+    }
+    true
 }
 
 /// What the slice value of point `p` (frequency `k`) is multiplied by as it is written: its
@@ -1361,11 +1399,15 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
     let mut mul = [Complex32::new(1.0, 0.0); 2 * CHUNK];
     let mut add = [false; 2 * CHUNK];
     let out = o.out;
+    let tail = o.tail;
     let along_up = walk_along_up(camera);
     walk_block(camera, along_up, o.cols.clone(), o.stride, CHUNK, |pts| {
         let mut n = 0;
         for p in pts {
             let k = point_frequency(camera, p.a as f64 * inv_lu, p.sv);
+            if skipped(&o.band, k, out, o.chan, p.at, tail) {
+                continue;
+            }
             let m = point_multiplier(o.pu, o.pv, &o.shade, p, k);
             // At most two entries per point and CHUNK points per call: room for two is left.
             let entries = match fast[n..].first_chunk_mut::<2>() {

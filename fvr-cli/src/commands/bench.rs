@@ -19,7 +19,9 @@
 //! Sweeps multiply the configurations; `--svg` draws ms per view against error.
 
 use super::Global;
-use crate::cli::{default_backend, Backend, BenchCmd, KernelArg, Phantom, PlannedOpts, WidthsArg};
+use crate::cli::{
+    default_backend, Backend, BandArg, BenchCmd, KernelArg, Phantom, PlannedOpts, WidthsArg,
+};
 use crate::failure::{buffer, Failure};
 use crate::look::{self, Look};
 use crate::pipeline::{self, Engine, Prepared, Source};
@@ -61,6 +63,10 @@ pub struct BenchResult {
     pub estimate: f64,
     pub prepare_ms: f64,
     pub prepare_ms_all: Vec<f64>,
+    /// The band's radial envelope pass after prepare (`--band fitted`, simd backend).
+    pub envelope_ms: Option<f64>,
+    /// Views (of every timed pass) whose band missed its check and were rendered whole.
+    pub band_misses: Option<usize>,
     /// Median over the views.
     pub ms_per_view: f64,
     pub ms_per_view_min: f64,
@@ -279,6 +285,7 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                     precision: p,
                     backend: None,
                     threads: None,
+                    band: cmd.opts.planned.band,
                 };
                 let planned = pipeline::plan_request(&opts, &look)?;
                 let req = match width {
@@ -312,6 +319,7 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                         precision: p,
                         backend: Some(backend),
                         threads: Some(threads),
+                        band: cmd.opts.planned.band,
                     };
                     let r = measure(
                         &src, &plan, &planned, &frames, &look, &reference, cmd, n, &mut notes,
@@ -505,6 +513,7 @@ fn measure(
     // Prepare into storage allocated once (as FFTW's output array is): the first call faults
     // the pages in, the median of the repetitions is the steady state.
     let mut prepare_ms = Vec::new();
+    let mut envelope_ms = None;
     let fail = |e| Failure::core("prepare", e);
     let reps = cmd.prepare_reps;
     let precision = planned.precision;
@@ -517,15 +526,22 @@ fn measure(
                     .map_err(fail)?;
                 prepare_ms.push(t.elapsed().as_secs_f64() * 1e3);
             }
+            if planned.band == BandArg::Fitted {
+                let t = Instant::now();
+                buf.record_envelope(planned.thread_count());
+                envelope_ms = Some(t.elapsed().as_secs_f64() * 1e3);
+            }
             Prepared::F32(vec![buf.into_parts()])
         }
-        (Precision::F32, Backend::Core) => Prepared::F32(vec![prepare_core_timed::<f32>(
-            plan,
-            &src.data,
-            bg,
-            reps,
-            &mut prepare_ms,
-        )?]),
+        (Precision::F32, Backend::Core) => {
+            let mut owned = prepare_core_timed::<f32>(plan, &src.data, bg, reps, &mut prepare_ms)?;
+            if planned.band == BandArg::Fitted {
+                let t = Instant::now();
+                pipeline::record_core_envelope(plan, &mut owned)?;
+                envelope_ms = Some(t.elapsed().as_secs_f64() * 1e3);
+            }
+            Prepared::F32(vec![owned])
+        }
         (Precision::Q31, _) => Prepared::Q31(vec![prepare_core_timed::<Q31>(
             plan,
             &src.data,
@@ -584,6 +600,10 @@ fn measure(
             .map(|c| Complex64::new(c.re as f64, c.im as f64))
             .collect()
     };
+    let band_misses = match &engine {
+        Engine::Simd { renderer, .. } => Some(renderer.band_misses()),
+        _ => None,
+    };
     let values = match &mut engine {
         Engine::Simd { renderer, .. } => Some(widen(
             renderer
@@ -591,7 +611,7 @@ fn measure(
                 .map_err(|e| Failure::core("bench slice", e))?,
         )),
         Engine::Core { spectra, .. } => {
-            core_slice_points(&spectra[0], &frames[0], reference)?.map(widen)
+            core_slice_points(&spectra[0], &frames[0], reference, fr.band)?.map(widen)
         }
         Engine::Q31(f) => {
             fixed_slice_points::<Q31, W31, CW31>(&f.spectra[0], &frames[0], reference)?
@@ -642,6 +662,8 @@ fn measure(
         estimate: fr.estimate,
         prepare_ms: median(&prepare_ms),
         prepare_ms_all: prepare_ms,
+        envelope_ms,
+        band_misses,
         ms_per_view: median(&ms),
         ms_per_view_min: ms.iter().copied().fold(f64::INFINITY, f64::min),
         ms_per_view_mean: ms.iter().sum::<f64>() / ms.len() as f64,
@@ -658,6 +680,7 @@ fn core_slice_points(
     spectrum: &Spectrum,
     frame: &Frame,
     reference: &Reference,
+    band: Option<f64>,
 ) -> Result<Option<Vec<Complex32>>, Failure> {
     let plan = spectrum.plan();
     let camera =
@@ -694,7 +717,15 @@ fn core_slice_points(
         reference
             .points
             .iter()
-            .map(|&(a, ib)| slice[ib * cols + a])
+            .map(|&(a, ib)| {
+                // The points the render's band left out are 0 there.
+                let fb = fvr_core::slice::row_frequency(ib, camera.lv);
+                let k = camera.frequency(a as i64, fb);
+                match band {
+                    Some(r) if fvr_core::band::wrapped_r2(k) >= r * r => Complex32::new(0.0, 0.0),
+                    _ => slice[ib * cols + a],
+                }
+            })
             .collect(),
     ))
 }

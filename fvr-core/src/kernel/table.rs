@@ -374,3 +374,12 @@ mod tests {
         assert_eq!(KernelTable::fit(&bad, 4), Err(Error::InvalidKernel));
     }
 }
+
+impl crate::kernel::view::TapValues for KernelTable {
+    fn taps(&self) -> usize {
+        self.width
+    }
+    fn tap_value(&self, t: usize, u: f64) -> num_complex::Complex64 {
+        num_complex::Complex64::new(self.value(t, u), 0.0)
+    }
+}
