@@ -22,11 +22,11 @@ label = sys.argv[1]
 d = json.load(sys.stdin)
 g = lambda x: "-" if x is None else "%.2g" % x
 for r in d["results"]:
-    print("| %s | %s | %s | %s | %g | %d (%.1f) | %s | %.3f | %.3f | %.3f | %.1f |" % (
+    print("| %s | %s | %s | %s | %g | %d (%.1f) | %s | %.3f | %.3f | %.3f | %.1f | %s |" % (
         label, r.get("precision", "f32"), r["backend"], r["threads"], r["sigma"],
         r["view_kernel_width"], r["view_kernel_width_mean"],
         g(r["error"]), r["ms_per_view"], r["ms_per_view_min"], r["batch_ms_per_view"],
-        r["prepare_ms"]))
+        r["prepare_ms"], g(r.get("envelope_ms"))))
 ' "$label"
 }
 

@@ -477,9 +477,10 @@ proptest! {
                 prop_assert!(buf.spectrum().is_err());
             }
         }
+        // With its envelope: both backends' views then leave out what their band allows.
         let spectrum = match core {
             Err(_) => return Ok(()),
-            Ok(s) => s,
+            Ok(s) => s.with_recorded_envelope(),
         };
         prop_assert!(spectrum.background().is_finite());
         prop_assert!(

@@ -320,11 +320,12 @@ pub struct PlannedOpts {
     /// Worker threads of the simd backend [default: the available cores]
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
-    /// Slice points of plain views (simd backend): fitted leaves out those whose bound,
-    /// from the spectrum's radial envelope (one extra pass at prepare), fits in the share of
-    /// the tolerance the kernel leaves free, checked against each image made (a view that
-    /// misses is rendered whole); full renders every point
-    #[arg(long, value_enum, default_value_t = BandArg::Fitted)]
+    /// Slice points of unlit plain and exp views: fitted leaves out those whose bound, from the
+    /// spectrum's radial envelope (one extra pass after prepare), fits in the share of the
+    /// tolerance the kernel leaves free, checked against each image made (a view that misses
+    /// is rendered whole); full renders every point; auto is fitted from 8 views on (bench,
+    /// turntable), full for fewer (the pass costs about what a few views save)
+    #[arg(long, value_enum, default_value_t = BandArg::Auto)]
     pub band: BandArg,
 }
 
@@ -570,8 +571,32 @@ impl WidthsArg {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BandArg {
+    Auto,
     Fitted,
     Full,
+}
+
+/// Views from which `--band auto` records the envelope.
+pub const AUTO_BAND_VIEWS: usize = 8;
+
+impl BandArg {
+    /// `auto` decided for a run of `views` views: fitted from [`AUTO_BAND_VIEWS`] on.
+    pub fn resolve(self, views: usize) -> BandArg {
+        match self {
+            BandArg::Auto if views >= AUTO_BAND_VIEWS => BandArg::Fitted,
+            BandArg::Auto => BandArg::Full,
+            b => b,
+        }
+    }
+
+    /// The option value, as reports print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            BandArg::Auto => "auto",
+            BandArg::Fitted => "fitted",
+            BandArg::Full => "full",
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -644,7 +669,7 @@ impl PlannedOpts {
             precision: Precision::F32,
             backend: Some(Backend::Core),
             threads: None,
-            band: BandArg::Fitted,
+            band: BandArg::Auto,
         }
     }
 
@@ -949,7 +974,7 @@ mod tests {
             precision: p,
             backend: b,
             threads: t,
-            band: BandArg::Fitted,
+            band: BandArg::Auto,
         };
         use Precision::*;
         assert_eq!(o(F32, None, None).backend(), Backend::Simd);

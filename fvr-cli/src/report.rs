@@ -177,6 +177,10 @@ pub struct CueReport {
     pub precision: &'static str,
     /// What the estimate covers, when it is not simply this view's.
     pub estimate_note: Option<&'static str>,
+    /// `--band`: the radius (cycles per voxel, each axis wrapped) past which slice points were
+    /// left out, their bound included in `estimate` (for a turntable, the smallest over the
+    /// frames that left any out; null: every point rendered).
+    pub band_radius: Option<f64>,
 }
 
 #[derive(Serialize, Debug, Clone, Copy)]
@@ -233,6 +237,7 @@ impl CueReport {
             }),
             widths,
             estimate: frame.estimate,
+            band_radius: frame.band,
             precision: plan.precision().name(),
             estimate_note,
         })
@@ -246,6 +251,11 @@ impl CueReport {
         self.estimate = self.estimate.max(other.estimate);
         self.optical_depth = match (self.optical_depth, other.optical_depth) {
             (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        };
+        // The band that leaves out most: the smallest radius any frame kept.
+        self.band_radius = match (self.band_radius, other.band_radius) {
+            (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         };
         self
@@ -316,6 +326,8 @@ pub struct EngineReport {
     pub threads: usize,
     /// `f32`, `q31` or `q15`.
     pub precision: &'static str,
+    /// `--band` as decided: `fitted` or `full`.
+    pub band: &'static str,
 }
 
 impl EngineReport {
@@ -325,6 +337,7 @@ impl EngineReport {
             backend_from: o.backend_from(),
             threads: o.thread_count(),
             precision: o.precision.name(),
+            band: o.band.name(),
         }
     }
 }

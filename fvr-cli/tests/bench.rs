@@ -376,3 +376,77 @@ fn bench_sweeps_the_kernel_width() {
         assert!(r.stderr.contains("--sweep-width"), "{}", r.stderr);
     }
 }
+
+/// `--band`: `fvr bench` (64 views: auto is fitted) records the envelope, leaves out slice
+/// points and stays within the tolerance on both backends, its error (slice points with the
+/// left-out ones at 0) and closed-form error included, no view missing its check on the smooth
+/// blobs; `--band full` reports no envelope pass; `render` (one view: auto is full) reports no
+/// band unless asked, and with `--band fitted` the radius and an estimate within the tolerance;
+/// a bad value is one line, exit 2.
+#[test]
+fn band_leaves_out_points_within_the_tolerance() {
+    for backend in ["simd", "core"] {
+        let bench = |band: &str| {
+            fvr_s(&s(&[
+                "bench",
+                "--phantom=blobs:32",
+                "--views=8",
+                "--tolerance=1e-3",
+                &format!("--backend={backend}"),
+                &format!("--band={band}"),
+                "--json",
+            ]))
+            .json()
+        };
+        let fitted = bench("auto");
+        let r = &fitted["results"][0];
+        assert!(r["envelope_ms"].as_f64().is_some(), "{backend}: {r}");
+        assert!(r["estimate"].as_f64().unwrap() <= 1e-3, "{backend}: {r}");
+        assert!(r["error"].as_f64().unwrap() <= 1e-3, "{backend}: {r}");
+        assert!(
+            r["error_closed_form"].as_f64().unwrap() <= 1e-3,
+            "{backend}: {r}"
+        );
+        if backend == "simd" {
+            assert_eq!(r["band_misses"], 0, "{r}");
+        }
+        let full = bench("full");
+        let f = &full["results"][0];
+        assert!(f["envelope_ms"].is_null(), "{backend}: {f}");
+        // The band's estimate carries the bound of what it left out.
+        assert!(
+            r["estimate"].as_f64().unwrap() > f["estimate"].as_f64().unwrap(),
+            "{backend}: {r} against {f}"
+        );
+    }
+    let dir = std::env::temp_dir().join(format!("fvr-band-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("b.npy");
+    let render = |extra: &[&str]| {
+        let mut args = s(&[
+            "render",
+            "--phantom=blobs:48",
+            "--view=0.3,0.5,0.8",
+            "--json",
+            &format!("--out={}", out.display()),
+        ]);
+        args.extend(s(extra));
+        fvr_s(&args).json()
+    };
+    let one = render(&[]);
+    assert_eq!(one["engine"]["band"], "full", "{one}");
+    assert!(one["cue"]["band_radius"].is_null(), "{one}");
+    let banded = render(&["--band=fitted"]);
+    assert_eq!(banded["engine"]["band"], "fitted");
+    let radius = banded["cue"]["band_radius"].as_f64().unwrap();
+    assert!(radius > 0.0 && radius < 0.87, "{banded}");
+    assert!(
+        banded["cue"]["estimate"].as_f64().unwrap() <= 1e-3,
+        "{banded}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    let r = fvr_s(&s(&["bench", "--phantom=blobs:8", "--band=some"]));
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+    assert!(r.stderr.contains("--band"), "{}", r.stderr);
+}

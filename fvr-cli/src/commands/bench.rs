@@ -285,7 +285,7 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                     precision: p,
                     backend: None,
                     threads: None,
-                    band: cmd.opts.planned.band,
+                    band: cmd.opts.planned.band.resolve(cmd.views),
                 };
                 let planned = pipeline::plan_request(&opts, &look)?;
                 let req = match width {
@@ -319,7 +319,7 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                         precision: p,
                         backend: Some(backend),
                         threads: Some(threads),
-                        band: cmd.opts.planned.band,
+                        band: cmd.opts.planned.band.resolve(cmd.views),
                     };
                     let r = measure(
                         &src, &plan, &planned, &frames, &look, &reference, cmd, n, &mut notes,

@@ -76,7 +76,12 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     let channels = emission.channels;
     // The volumes move into prepare, which frees each once its spectrum exists.
     let volumes = std::mem::take(&mut emission.volumes);
-    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &cmd.opts.planned)?;
+    // One view: the band's envelope pass would cost more than it saves (`--band auto`).
+    let planned = crate::cli::PlannedOpts {
+        band: cmd.opts.planned.band.resolve(1),
+        ..cmd.opts.planned.clone()
+    };
+    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &planned)?;
     times.prepare = Some(t.elapsed().as_secs_f64());
     let backgrounds = prepared.backgrounds();
 
@@ -86,13 +91,8 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     for _ in 0..prepared.len() {
         images.push(buffer(memory.image, 0.0f32, "image")?);
     }
-    let mut engine = pipeline::Engine::new(
-        &cmd.opts.planned,
-        &plan,
-        &prepared,
-        memory.workspace,
-        memory.image,
-    )?;
+    let mut engine =
+        pipeline::Engine::new(&planned, &plan, &prepared, memory.workspace, memory.image)?;
     let frame = Frame {
         view,
         size,
@@ -189,7 +189,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
             image_min: lo,
             image_max: hi,
         },
-        engine: EngineReport::new(&cmd.opts.planned),
+        engine: EngineReport::new(&planned),
         times,
         notes,
     };

@@ -108,14 +108,17 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     let t = Instant::now();
     let bg = pipeline::background(cmd.opts.background);
     let volumes = std::mem::take(&mut emission.volumes);
-    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &cmd.opts.planned)?;
+    let planned = crate::cli::PlannedOpts {
+        band: cmd.opts.planned.band.resolve(orbit.views.len()),
+        ..cmd.opts.planned.clone()
+    };
+    let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &planned)?;
     times.prepare = Some(t.elapsed().as_secs_f64());
     let backgrounds = prepared.backgrounds();
 
     let t = Instant::now();
     let n_px = size.width * size.height;
-    let mut engine =
-        pipeline::Engine::new(&cmd.opts.planned, &plan, &prepared, memory.workspace, n_px)?;
+    let mut engine = pipeline::Engine::new(&planned, &plan, &prepared, memory.workspace, n_px)?;
     let mut frames: Vec<Vec<f32>> = Vec::with_capacity(orbit.views.len());
     let channels = prepared.len();
     // Frames are rendered in batches (each view whole on one thread; fvr-simd's throughput
@@ -207,7 +210,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
             bits
         },
         outputs,
-        engine: EngineReport::new(&cmd.opts.planned),
+        engine: EngineReport::new(&planned),
         times,
         notes: Vec::new(),
     }
