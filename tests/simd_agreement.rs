@@ -968,16 +968,18 @@ fn band_leaves_out_only_what_the_tolerance_allows() {
 }
 
 /// The band on exponentially cued views (bounds from the view's complex tables): blobs at
-/// R N = 2, both backends within the tolerance of the closed-form image, the same band, and
-/// most views cut.
+/// R N = 2 and 8, both backends within the tolerance of the closed-form image, the same band,
+/// most views cut at R N = 2, and no view's choice missing its check (a miss renders the view
+/// twice: the choice predicts the image's energy from the weights' sum, not their L1 sum,
+/// which the shift inflates; with the L1 sum most views at R N = 8 missed).
 #[test]
 fn band_serves_the_exponential_cue() {
     let dims = [32, 32, 32];
     let blobs = random_blobs(dims, 6, 41);
     let volume = sample_blobs(dims, &blobs);
-    let r = 2.0 / 32.0;
     let views = test_views(4, 23);
-    for eps in [1e-3, 1e-4] {
+    for (eps, rn) in [(1e-3, 2.0), (1e-4, 2.0), (1e-4, 8.0)] {
+        let r = rn / 32.0;
         let req = PlanRequest {
             max_extinction: r,
             ..PlanRequest::tolerance(eps)
@@ -1008,6 +1010,9 @@ fn band_serves_the_exponential_cue() {
             assert!(e <= eps, "eps {eps:e} {view:?}: fvr-core error {e:.2e}");
             cut += report.band.is_some() as usize;
         }
-        assert!(cut * 2 >= views.len(), "eps {eps:e}: only {cut} views cut");
+        if rn == 2.0 {
+            assert!(cut * 2 >= views.len(), "eps {eps:e}: only {cut} views cut");
+        }
+        assert_eq!(renderer.band_misses(), 0, "eps {eps:e} R N {rn}");
     }
 }

@@ -63,18 +63,28 @@ impl Bounds {
     /// The bounds of a spectrum with envelope `env` on `grid` under the per-axis tables `axes`.
     pub fn new(env: &Envelope, grid: [usize; 3], axes: [&dyn TapValues; 3]) -> Bounds {
         let mut l1 = 1.0f64;
+        let mut gain2 = 1.0f64;
         let mut delta2 = 0.0f64;
         for d in 0..3 {
             let t = axes[d];
             // The weights are polynomials of modest degree in u: their L1 sum on a fine grid,
-            // plus a margin for what lies between the nodes.
-            let mut worst = 0.0f64;
+            // plus a margin for what lies between the nodes (the bound); and the mean of
+            // |sum_t w_t|^2, what a smooth spectrum's values are scaled by (the prediction:
+            // the exponential cue's weights have a large L1 sum but a small one).
+            let (mut worst, mut mean) = (0.0f64, 0.0f64);
             for i in 0..=256 {
                 let u = i as f64 / 256.0;
-                let sum: f64 = (0..t.taps()).map(|tap| t.tap_value(tap, u).norm()).sum();
+                let (mut sum, mut total) = (0.0f64, num_complex::Complex64::new(0.0, 0.0));
+                for tap in 0..t.taps() {
+                    let w = t.tap_value(tap, u);
+                    sum += w.norm();
+                    total += w;
+                }
                 worst = worst.max(sum);
+                mean += total.norm_sqr() / 257.0;
             }
             l1 *= worst * 1.01;
+            gain2 *= mean;
             let half = t.taps() as f64 / (2.0 * grid[d] as f64);
             delta2 += half * half;
         }
@@ -94,7 +104,7 @@ impl Bounds {
             let (first, last) = (envelope_bin(lo * lo), envelope_bin(hi * hi));
             let peak = env.peak[first..=last].iter().fold(0.0f32, |a, &x| a.max(x));
             bound2[b] = l2 * peak as f64;
-            mean2[b] = l2 * env.mean[b] as f64;
+            mean2[b] = gain2 * env.mean[b] as f64;
         }
         Bounds { bound2, mean2 }
     }
