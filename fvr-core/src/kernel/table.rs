@@ -300,6 +300,15 @@ fn chebyshev_to_monomial<T: FitValue>(
     out
 }
 
+impl crate::kernel::view::TapValues for KernelTable {
+    fn taps(&self) -> usize {
+        self.width
+    }
+    fn tap_value(&self, t: usize, u: f64) -> num_complex::Complex64 {
+        num_complex::Complex64::new(self.value(t, u), 0.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::KernelFamily;
@@ -372,14 +381,5 @@ mod tests {
         let mut bad = es(4);
         bad.beta = f64::NAN;
         assert_eq!(KernelTable::fit(&bad, 4), Err(Error::InvalidKernel));
-    }
-}
-
-impl crate::kernel::view::TapValues for KernelTable {
-    fn taps(&self) -> usize {
-        self.width
-    }
-    fn tap_value(&self, t: usize, u: f64) -> num_complex::Complex64 {
-        num_complex::Complex64::new(self.value(t, u), 0.0)
     }
 }
