@@ -203,56 +203,107 @@ impl Channels<'_, '_, '_> {
         A: AxisKernel<Offset = f32>,
         A::W: Weight,
     {
-        let camera = self.camera;
-        let bounds = |s: &Spectrum, t: [&dyn TapValues; 3]| {
-            s.envelope().map(|e| Bounds::new(e, s.plan().grid(), t))
-        };
-        let mut rc2 = match tables {
-            Some((t, budget2))
-                if !self.lit && self.spectra.iter().all(|s| s.envelope().is_some()) =>
-            {
-                let first = self
-                    .spectra
-                    .iter()
-                    .filter_map(|s| bounds(s, t))
-                    .map(|b| band::cut_bin(&b, camera.lu, camera.lv, budget2))
-                    .max()
-                    .unwrap_or(ENVELOPE_BINS);
-                (first < ENVELOPE_BINS).then(|| (envelope_bin_start(first), t, budget2))
-            }
-            _ => None,
-        };
-        loop {
-            let mut worst = 0.0f64;
-            for (spectrum, image) in self.spectra.iter().zip(self.images.iter_mut()) {
-                let b = rc2.and_then(|(r, t, _)| bounds(spectrum, t).map(|b| (r, b)));
-                let tail = extract_band(
-                    spectrum,
-                    camera,
-                    axes,
-                    &finish,
-                    self.workspace,
-                    b.as_ref().map(|(r, b)| (*r, b)),
-                )?;
-                let background = (spectrum.background() as f64 * self.ambient) as f32;
-                let dims = spectrum.plan().dims();
-                synthesize(camera, dims, background, self.cue, self.workspace, image)?;
-                crate::image::check_finite(image, camera)?;
-                if b.is_some() {
-                    let n = camera.size.width * camera.size.height;
-                    let energy: f64 = image[..n].iter().map(|&x| x as f64 * x as f64).sum();
-                    worst = worst.max(band::skipped_error2(tail, camera.lu, camera.lv, energy));
+        if let Some((t, budget2)) = tables {
+            let all = self.spectra.iter().all(|s| s.envelope().is_some());
+            if let (false, true) = (self.lit, all) {
+                if let Some(rc2) = choose_cut(self.spectra, t, self.camera, budget2) {
+                    let worst = self.pass(axes, &finish, Some((rc2, t)))?;
+                    if worst <= budget2 {
+                        self.band = Some((rc2, worst));
+                        return Ok(());
+                    }
                 }
-            }
-            match rc2 {
-                Some((_, _, budget2)) if worst > budget2 => rc2 = None,
-                Some((r, _, _)) => {
-                    self.band = Some((r, worst));
-                    return Ok(());
-                }
-                None => return Ok(()),
             }
         }
+        self.pass(axes, &finish, None).map(|_| ())
+    }
+
+    /// Every channel's slice and image, leaving out the points past `band = (rc2, tables)`
+    /// if given; returns the largest squared relative error bound of what was left out.
+    fn pass<A>(
+        &mut self,
+        axes: [&A; 3],
+        finish: &impl Fn(&<A::W as Weight>::Acc, [f64; 3]) -> Complex32,
+        band: Option<(f64, [&dyn TapValues; 3])>,
+    ) -> Result<f64, Error>
+    where
+        A: AxisKernel<Offset = f32>,
+        A::W: Weight,
+    {
+        let camera = self.camera;
+        let mut worst = 0.0f64;
+        for (spectrum, image) in self.spectra.iter().zip(self.images.iter_mut()) {
+            let tail = match band {
+                Some((rc2, t)) => {
+                    banded_extract(spectrum, camera, axes, finish, self.workspace, rc2, t)?
+                }
+                None => extract_band(spectrum, camera, axes, finish, self.workspace, None)?,
+            };
+            let background = (spectrum.background() as f64 * self.ambient) as f32;
+            let dims = spectrum.plan().dims();
+            synthesize(camera, dims, background, self.cue, self.workspace, image)?;
+            crate::image::check_finite(image, camera)?;
+            if band.is_some() {
+                let n = camera.size.width * camera.size.height;
+                let energy: f64 = image[..n].iter().map(|&x| x as f64 * x as f64).sum();
+                worst = worst.max(band::skipped_error2(tail, camera.lu, camera.lv, energy));
+            }
+        }
+        Ok(worst)
+    }
+}
+
+/// The band's radius for the channels `spectra` (each with an envelope) under `tables`
+/// ([`band::cut_bin`], the largest over the channels), `None` if it leaves nothing out. Not
+/// inlined: its bounds (2 KiB per channel) stay off the stack of views without a band.
+#[inline(never)]
+fn choose_cut(
+    spectra: &[&Spectrum],
+    tables: [&dyn TapValues; 3],
+    camera: &Camera,
+    budget2: f64,
+) -> Option<f64> {
+    let first = spectra
+        .iter()
+        .filter_map(|s| {
+            s.envelope()
+                .map(|e| Bounds::new(e, s.plan().grid(), tables))
+        })
+        .map(|b| band::cut_bin(&b, camera.lu, camera.lv, budget2))
+        .max()
+        .unwrap_or(ENVELOPE_BINS);
+    (first < ENVELOPE_BINS).then(|| envelope_bin_start(first))
+}
+
+/// [`extract_band`] past `rc2` with the bounds of `spectrum` under `tables` (not inlined, for
+/// the same reason as [`choose_cut`]).
+#[inline(never)]
+fn banded_extract<A>(
+    spectrum: &Spectrum,
+    camera: &Camera,
+    axes: [&A; 3],
+    finish: &impl Fn(&<A::W as Weight>::Acc, [f64; 3]) -> Complex32,
+    workspace: &mut [Complex32],
+    rc2: f64,
+    tables: [&dyn TapValues; 3],
+) -> Result<f64, Error>
+where
+    A: AxisKernel<Offset = f32>,
+    A::W: Weight,
+{
+    match spectrum.envelope() {
+        Some(e) => {
+            let bounds = Bounds::new(e, spectrum.plan().grid(), tables);
+            extract_band(
+                spectrum,
+                camera,
+                axes,
+                finish,
+                workspace,
+                Some((rc2, &bounds)),
+            )
+        }
+        None => extract_band(spectrum, camera, axes, finish, workspace, None),
     }
 }
 
