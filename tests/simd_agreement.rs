@@ -1016,3 +1016,72 @@ fn band_serves_the_exponential_cue() {
         assert_eq!(renderer.band_misses(), 0, "eps {eps:e} R N {rn}");
     }
 }
+
+/// The band's bound bounds: at 3000 random frequencies of the unit cell (wrapped radii up to
+/// sqrt 3 / 2), every slice value `|Q(k)|^2` of fvr-core's interpolator is at most
+/// `Bounds::bound2` of its bin, for plain kernels at three tolerances and the exponential
+/// cue's tables, on smooth blobs, the full-band sphere and slab, and white noise.
+#[test]
+fn band_bound_holds_at_every_frequency() {
+    let dims = [20, 18, 22];
+    let mut noise = vec![0.0f32; dims.iter().product()];
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    for v in &mut noise {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        *v = (state >> 40) as f32 / (1u64 << 24) as f32 - 0.5;
+    }
+    let volumes = [
+        ("blobs", sample_blobs(dims, &random_blobs(dims, 5, 7))),
+        ("sphere and slab", sphere_and_slab(dims)),
+        ("noise", noise),
+    ];
+    for (name, volume) in &volumes {
+        for eps in [1e-2, 1e-4, 1e-6] {
+            let r = 2.0 / 20.0;
+            let req = PlanRequest {
+                max_extinction: r,
+                ..PlanRequest::tolerance(eps)
+            };
+            let plan = Plan::new(dims, &req).unwrap();
+            let mut buf = vec![Complex32::new(0.0, 0.0); plan.spectrum_len()];
+            let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
+            let spec = prepare(
+                &plan,
+                volume,
+                Background::Value(0.0),
+                &mut buf,
+                &mut scratch,
+            )
+            .unwrap()
+            .with_recorded_envelope();
+            let env = *spec.envelope().unwrap();
+            let t = plan.axis_tables();
+            let plain = fvr_core::band::Bounds::plain(&spec).unwrap();
+            let interp = fvr_core::slice::Interpolator::new(&spec, t);
+            let dir = [0.48, -0.6, 0.64];
+            let (exp, _) = fvr_core::render::exponential_tables([&spec], &plan, dir, r).unwrap();
+            let cued = fvr_core::band::Bounds::new(&env, plan.grid(), [&exp[0], &exp[1], &exp[2]]);
+            let exp_interp = fvr_core::slice::Interpolator::new(&spec, [&exp[0], &exp[1], &exp[2]]);
+            let mut rng = Rng(91);
+            let (mut worst, mut worst_cued) = (0.0f64, 0.0f64);
+            for _ in 0..3000 {
+                let k = [0, 1, 2].map(|_| rng.range(-0.7, 0.7));
+                let bin = fvr_core::spectrum::envelope_bin(fvr_core::band::wrapped_r2(k));
+                let q = interp.at(k).norm_sqr() as f64;
+                worst = worst.max(q / plain.bound2[bin]);
+                let q = exp_interp.at(k).norm_sqr() as f64;
+                worst_cued = worst_cued.max(q / cued.bound2[bin]);
+            }
+            assert!(worst <= 1.0, "{name} eps {eps:e}: |Q|^2 / bound {worst:.3}");
+            assert!(
+                worst_cued <= 1.0,
+                "{name} eps {eps:e}: exp |Q|^2 / bound {worst_cued:.3}"
+            );
+            println!(
+                "{name} eps {eps:e}: worst |Q|^2/bound plain {worst:.2e}, exp {worst_cued:.2e}"
+            );
+        }
+    }
+}

@@ -12,7 +12,14 @@
 //! product over the axes of the largest `sum_t |w_t(u)|`, and every tap's radius lies within
 //! `delta = |(w_d / 2 M_d)_d|` of `|k|` (the distance to the nearest integer is 1-Lipschitz on
 //! each axis; a chunk of the envelope is counted at its smallest radius, which widens the
-//! window by `(CHUNK - 1) / Mx`). [`Bounds::bound2`] is that bound squared per bin. The
+//! window by `(CHUNK - 1) / Mx`). [`Bounds::bound2`] is that bound squared per bin, checked
+//! against the interpolator at random frequencies by
+//! `tests/simd_agreement.rs::band_bound_holds_at_every_frequency` (worst `|Q|^2 / bound` 0.25
+//! to 0.56 over blobs, the sphere and slab and white noise, plain; 0.008-0.15 exponential).
+//! Splitting each axis's taps into near and far ones (the far ones read at the full reach,
+//! the near ones at one grid step) was tried and chose wider radii: the two parts' largest
+//! sums fall at different offsets, and their sum exceeds the L1 sum more than the shorter
+//! reach saves on these spectra. The
 //! skipped values' energy is at most the sum of the bounds of the skipped points (both
 //! Hermitian halves), and by Parseval it reaches the full `Lu x Lv` image as that sum over
 //! `Lu Lv`, so the relative L2 error of the (cropped) image from the skipped points is at most
