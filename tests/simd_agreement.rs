@@ -931,10 +931,12 @@ fn band_leaves_out_only_what_the_tolerance_allows() {
             sigma: 2.0,
         }],
     );
+    // (fvr-core's envelope, recorded unconditionally: fvr-simd's first look at a sample of
+    // planes may find too little to leave out to make the pass.)
     let plan = Plan::new(dims, &PlanRequest::tolerance(1e-3)).unwrap();
-    let mut spec = fvr_simd::prepare(&plan, &corner, Background::Value(0.0), 1).unwrap();
-    spec.record_envelope(1);
-    let mut r = fvr_simd::Renderer::new(&spec, 1).unwrap();
+    let spec = core_spectrum(&plan, &corner, Background::Value(0.0));
+    let core = spec.spectrum().unwrap().with_recorded_envelope();
+    let mut r = fvr_simd::Renderer::new(&core, 1).unwrap();
     let size = ImageSize {
         width: 6,
         height: 6,

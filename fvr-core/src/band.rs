@@ -187,6 +187,21 @@ pub fn cut_bin(c: &Bounds, lu: usize, lv: usize, budget2: f64) -> usize {
     cut
 }
 
+/// The share of a view's slice grid (the square `|su|, |sv| <= 1/2`) inside the radius
+/// `sqrt(rc2)`: what a band keeps of it, the corners' wrapped points aside.
+pub fn kept_share(rc2: f64) -> f64 {
+    let (r, h) = (libm::sqrt(rc2.max(0.0)), 0.5f64);
+    if r <= h {
+        core::f64::consts::PI * r * r
+    } else if r * r >= 2.0 * h * h {
+        1.0
+    } else {
+        // The disc less its four segments past the square's sides.
+        let segment = r * r * libm::acos(h / r) - h * libm::sqrt(r * r - h * h);
+        core::f64::consts::PI * r * r - 4.0 * segment
+    }
+}
+
 /// Whether slice point `k` lies past the band `rc2`; if so, its bound under `bounds` is added
 /// to `tail` (the caller writes the point as 0).
 #[inline(always)]

@@ -22,9 +22,15 @@
 use crate::rfft::RealLine;
 use crate::team::{share, Team};
 use crate::vfft::{put_row, row_vectors, take_row, Direction, VPlan};
+use fvr_core::band::{cut_bin, kept_share, Bounds};
 use fvr_core::error::Buffer;
 use fvr_core::prepare::{add_row_energy, profile_of};
-use fvr_core::spectrum::{envelope_bin, frequency2, EnvelopeSums, ENVELOPE_BINS, PROFILE_BINS};
+use fvr_core::render::view_estimate;
+use fvr_core::spectrum::{
+    envelope_bin, envelope_bin_start, frequency2, Envelope, EnvelopeSums, ENVELOPE_BINS,
+    PROFILE_BINS,
+};
+use fvr_core::DepthCue;
 use fvr_core::{Background, Error, Plan, Spectrum, SpectrumMeta};
 use num_complex::Complex32;
 use rustfft::FftPlanner;
@@ -127,14 +133,61 @@ impl SpectrumBuf {
     }
 
     /// Records the spectrum's radial envelope ([`fvr_core::Envelope`]) on `threads` threads (0:
-    /// one per core): one pass over the spectrum (at N = 128, 2 threads, about a tenth of the
-    /// prepare), after which its renderers leave out the slice points a view's tolerance does
-    /// not need ([`crate::Renderer::set_band`]). Worth it for a spectrum rendered many times;
-    /// a spectrum without it renders every point.
+    /// one per core): one pass over the spectrum (at N = 128, 2 threads, 5-10 ms, about a
+    /// fifth of the prepare), after which its renderers leave out the slice points a view's
+    /// tolerance does not need ([`crate::Renderer::set_band`]). Worth it for a spectrum
+    /// rendered many times; a spectrum without it renders every point. A first look at every
+    /// 8th z plane decides whether the pass is worth making: if a view at the plan's
+    /// tolerance would leave nothing out even by that sample (a full-band volume such as a CT
+    /// head), no envelope is recorded.
     pub fn record_envelope(&mut self, threads: usize) {
         if self.data.len() != self.plan.spectrum_len() {
             return;
         }
+        // Every 8th z plane first (an eighth of the pass): if even that sample says a view
+        // of the plan's tolerance would leave nothing out (a full-band volume), the whole
+        // pass would buy nothing, and the spectrum keeps no envelope (its views render every
+        // point, as they would with one).
+        let sample = self.envelope_of_planes(threads, SAMPLE_PLANES);
+        if !self.worth_a_band(sample) {
+            self.meta.envelope = None;
+            return;
+        }
+        self.meta.envelope = Some(self.envelope_of_planes(threads, 1));
+    }
+
+    /// Whether a plain view of the plan's worst-case slice grid (`Lu = Lv` = the padded grid's
+    /// largest side) would leave out at least [`SAMPLE_MIN_SAVED`] of its points by the
+    /// envelope `env` at the plan's tolerance.
+    fn worth_a_band(&self, env: Envelope) -> bool {
+        let Ok(spectrum) = Spectrum::from_meta(
+            &self.plan,
+            &self.data,
+            SpectrumMeta {
+                envelope: Some(env),
+                ..self.meta
+            },
+        ) else {
+            return false;
+        };
+        let Some(bounds) = Bounds::plain(&spectrum) else {
+            return false;
+        };
+        let side = self.plan.grid().into_iter().max().unwrap_or(1);
+        // The views' own (data-aware) estimate, the worst of the axes and the diagonal.
+        let d = 1.0 / 3f64.sqrt();
+        let dirs = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [d, d, d]];
+        let estimate = dirs
+            .iter()
+            .map(|&dir| view_estimate([&spectrum], &DepthCue::None, dir, None))
+            .fold(0.0f64, f64::max);
+        let budget2 = self.plan.tolerance().powi(2) - estimate.powi(2);
+        let cut = cut_bin(&bounds, side, side, budget2);
+        cut < ENVELOPE_BINS && 1.0 - kept_share(envelope_bin_start(cut)) >= SAMPLE_MIN_SAVED
+    }
+
+    /// The envelope of the z planes `jz = 0, step, 2 step, ..` on `threads` threads.
+    fn envelope_of_planes(&self, threads: usize, step: usize) -> Envelope {
         let grid = self.plan.grid();
         let row = grid[0] / 2 + 1;
         let plane = row * grid[1];
@@ -145,9 +198,10 @@ impl SpectrumBuf {
         let x2: Vec<f64> = (0..row.div_ceil(4))
             .map(|i| frequency2(4 * i, grid[0]))
             .collect();
+        let planes: Vec<usize> = (0..grid[2]).step_by(step.max(1)).collect();
         team.run(sums.iter_mut().enumerate(), |_, (t, sums)| {
             let mut acc = EnvelopeAcc::default();
-            for jz in share(grid[2], parts, t) {
+            for &jz in &planes[share(planes.len(), parts, t)] {
                 for (jy, r) in data[jz * plane..][..plane].chunks_exact(row).enumerate() {
                     let yz = frequency2(jy, grid[1]) + frequency2(jz, grid[2]);
                     acc.add_row(&x2, yz, r);
@@ -159,7 +213,7 @@ impl SpectrumBuf {
         for s in &sums {
             all.merge(s);
         }
-        self.meta.envelope = Some(all.finish());
+        all.finish()
     }
 
     /// The storage and what goes with it (background, energy profile), for callers that keep
@@ -276,6 +330,14 @@ fn z_lines_gathered(
         jx += b;
     }
 }
+
+/// z planes per plane sampled by [`SpectrumBuf::record_envelope`]'s first look.
+const SAMPLE_PLANES: usize = 8;
+
+/// The share of a view's points the sample must promise to leave out for the whole pass to
+/// be made: the CT head at 1e-3 cuts past |k| = 0.76, the slice's far corners only (nothing
+/// saved, 39-57 ms spent); the blobs at 3e-4 leave out about half, at 1e-6 about a tenth.
+const SAMPLE_MIN_SAVED: f64 = 0.05;
 
 /// Per-thread scratch.
 struct Scratch {
@@ -648,7 +710,9 @@ mod envelope_tests {
     use super::*;
 
     /// The vector envelope pass is fvr-core's scalar `EnvelopeSums::add_row` over every row:
-    /// the same peaks (the same f32 products) and means to f32 summation order.
+    /// the same peaks (the same f32 products) and means to f32 summation order. On this
+    /// full-band volume `record_envelope` records none (its sample says no view would leave
+    /// anything out); on smooth blobs it records the whole pass's envelope.
     #[test]
     fn vector_envelope_is_the_scalar_one() {
         let dims = [20, 17, 24];
@@ -657,8 +721,16 @@ mod envelope_tests {
             .collect();
         let plan = Plan::new(dims, &fvr_core::PlanRequest::tolerance(1e-4)).unwrap();
         let mut spec = prepare(&plan, &volume, Background::Value(0.0), 2).unwrap();
+        let got = spec.envelope_of_planes(2, 1);
         spec.record_envelope(2);
-        let got = spec.spectrum().unwrap().envelope().copied().unwrap();
+        assert!(spec.spectrum().unwrap().envelope().is_none());
+        let mut blobs = vec![0.0f32; volume.len()];
+        fvr_core::phantom::sample(dims, &fvr_core::phantom::demo_blobs(dims), &mut blobs).unwrap();
+        let mut smooth = prepare(&plan, &blobs, Background::Value(0.0), 2).unwrap();
+        let whole = smooth.envelope_of_planes(1, 1);
+        smooth.record_envelope(2);
+        let recorded = smooth.spectrum().unwrap().envelope().copied().unwrap();
+        assert_eq!(recorded.peak, whole.peak);
         let grid = plan.grid();
         let row = grid[0] / 2 + 1;
         let mut sums = EnvelopeSums::default();
