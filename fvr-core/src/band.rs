@@ -214,10 +214,19 @@ pub fn leaves_out(k: [f64; 3], rc2: f64, bounds: &Bounds, tail: &mut f64) -> boo
     true
 }
 
-/// The relative L2 error bound of an image of `lu x lv` slice points whose skipped points'
-/// bounds sum to `tail` over one Hermitian half, the image's energy (sum of squares) `energy`.
-pub fn skipped_error2(tail: f64, lu: usize, lv: usize, energy: f64) -> f64 {
-    let t = 2.0 * tail / (lu as f64 * lv as f64);
+/// The squared error a view's band may add: the tolerance's square less the kernel's
+/// estimate's (the two add in quadrature); 0 or less leaves nothing out.
+pub fn budget2(tolerance: f64, estimate: f64) -> f64 {
+    tolerance * tolerance - estimate * estimate
+}
+
+/// The squared relative L2 error bound of `image` (the `camera`'s crop) from the points left
+/// out, whose bounds sum to `tail` over one Hermitian half of the `Lu x Lv` slice: by Parseval
+/// `2 tail / (Lu Lv)` against the image's energy.
+pub fn left_out_error2(tail: f64, camera: &crate::Camera, image: &[f32]) -> f64 {
+    let n = (camera.size.width * camera.size.height).min(image.len());
+    let energy: f64 = image[..n].iter().map(|&x| x as f64 * x as f64).sum();
+    let t = 2.0 * tail / (camera.lu as f64 * camera.lv as f64);
     if energy > 0.0 {
         t / energy
     } else if t == 0.0 {

@@ -204,8 +204,7 @@ impl Channels<'_, '_, '_> {
         A::W: Weight,
     {
         if let Some((t, budget2)) = tables {
-            let all = self.spectra.iter().all(|s| s.envelope().is_some());
-            if let (false, true) = (self.lit, all) {
+            if !self.lit && self.spectra.iter().all(|s| s.envelope().is_some()) {
                 if let Some(rc2) = choose_cut(self.spectra, t, self.camera, budget2) {
                     let worst = self.pass(axes, &finish, Some((rc2, t)))?;
                     if worst <= budget2 {
@@ -244,9 +243,7 @@ impl Channels<'_, '_, '_> {
             synthesize(camera, dims, background, self.cue, self.workspace, image)?;
             crate::image::check_finite(image, camera)?;
             if band.is_some() {
-                let n = camera.size.width * camera.size.height;
-                let energy: f64 = image[..n].iter().map(|&x| x as f64 * x as f64).sum();
-                worst = worst.max(band::skipped_error2(tail, camera.lu, camera.lv, energy));
+                worst = worst.max(band::left_out_error2(tail, camera, image));
             }
         }
         Ok(worst)
@@ -378,7 +375,7 @@ fn f32_plain(
 ) -> Result<(), Error> {
     let finish = shading(light, dir, 0.0);
     let t = plan.axis_tables();
-    let free = plan.tolerance() * plan.tolerance() - estimate * estimate;
+    let free = band::budget2(plan.tolerance(), estimate);
     job.run_band(t, Some(([t[0], t[1], t[2]], free)), |v, k| finish(*v, k))
 }
 
@@ -425,7 +422,7 @@ fn f32_exponential(
 ) -> Result<(Option<usize>, f64), Error> {
     let (axes, estimate) = exponential_tables(job.spectra.iter().copied(), plan, dir, r)?;
     let finish = shading(light, dir, r);
-    let free = plan.tolerance() * plan.tolerance() - estimate * estimate;
+    let free = band::budget2(plan.tolerance(), estimate);
     let tables: [&dyn TapValues; 3] = [&axes[0], &axes[1], &axes[2]];
     job.run_band(
         [&axes[0], &axes[1], &axes[2]],

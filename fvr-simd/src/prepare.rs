@@ -181,7 +181,7 @@ impl SpectrumBuf {
             .iter()
             .map(|&dir| view_estimate([&spectrum], &DepthCue::None, dir, None))
             .fold(0.0f64, f64::max);
-        let budget2 = self.plan.tolerance().powi(2) - estimate.powi(2);
+        let budget2 = fvr_core::band::budget2(self.plan.tolerance(), estimate);
         let cut = cut_bin(&bounds, side, side, budget2);
         cut < ENVELOPE_BINS && 1.0 - kept_share(envelope_bin_start(cut)) >= SAMPLE_MIN_SAVED
     }

@@ -339,7 +339,7 @@ impl<'a> Renderer<'a> {
             build_job(&self.spectra, plan, frame, light, camera, &mut self.lsq)?;
         // Leave out what the kernel's share of the tolerance leaves room for; check the bound
         // of what was left out against the image made, and render every point if it misses.
-        let budget2 = plan.tolerance().powi(2) - report.estimate.powi(2);
+        let budget2 = band::budget2(plan.tolerance(), report.estimate);
         let cut = match (&job.kernels, &job.shade) {
             _ if !self.band || self.bounds.is_empty() => false,
             (Kernels::Plain, None) => {
@@ -366,14 +366,12 @@ impl<'a> Renderer<'a> {
         };
         self.run_view(&camera, Some(&mut *images), Stages::ALL, &job, band)?;
         if band.is_some() {
-            let n = frame.size.width * frame.size.height;
             let worst = images
                 .iter()
                 .enumerate()
                 .map(|(c, img)| {
-                    let energy: f64 = img[..n].iter().map(|&x| x as f64 * x as f64).sum();
                     let tail: f64 = self.blocks.iter().map(|b| read(b).tail[c]).sum();
-                    band::skipped_error2(tail, camera.lu, camera.lv, energy)
+                    band::left_out_error2(tail, &camera, img)
                 })
                 .fold(0.0f64, f64::max);
             if worst <= budget2 {
