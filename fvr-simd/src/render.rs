@@ -204,8 +204,6 @@ pub struct Renderer<'a> {
     bounds: Vec<Bounds>,
     /// Per channel, the bounds of the view being rendered (plain, or its cue's kernels).
     cut: Vec<Bounds>,
-    /// The band the last [`Renderer::render_channels`] kept (`None`: every point).
-    last_band: Option<f64>,
     /// Views whose band missed the check and were rendered again whole.
     band_misses: usize,
 }
@@ -262,7 +260,6 @@ impl<'a> Renderer<'a> {
             workers: Vec::new(),
             band: true,
             bounds,
-            last_band: None,
             band_misses: 0,
             cut: Vec::new(),
         })
@@ -381,9 +378,6 @@ impl<'a> Renderer<'a> {
                 self.band_misses += 1;
                 self.run_view(&camera, Some(&mut *images), Stages::ALL, &job, None)?;
             }
-            self.last_band = band.filter(|_| worst <= budget2);
-        } else {
-            self.last_band = None;
         }
         for image in images.iter() {
             fvr_core::image::check_finite(image, &camera)?;
@@ -540,16 +534,9 @@ impl<'a> Renderer<'a> {
         frame: &Frame,
         points: &[(usize, usize)],
     ) -> Result<Vec<Complex32>, Error> {
-        // The band this frame renders with, from a render of it; then its slice whole.
-        let n = frame.size.width * frame.size.height;
-        let mut scratch: Vec<Vec<f32>> = self.spectra.iter().map(|_| vec![0.0; n]).collect();
-        let mut imgs: Vec<&mut [f32]> = scratch.iter_mut().map(|v| &mut v[..]).collect();
-        self.render_channels(frame, &mut imgs)?;
-        let band = self.last_band;
         self.bench_slice_frame(frame)?;
         let plan = self.spectra[0].plan();
         let camera = Camera::new(&frame.view, frame.size, plan.dims())?;
-        let inv_lu = 1.0 / camera.lu as f64;
         let lv = camera.lv;
         let mut out = Vec::with_capacity(points.len());
         for &(a, ib) in points {
@@ -568,12 +555,6 @@ impl<'a> Renderer<'a> {
                 .ok_or(bad)?;
             let b = read(lock);
             let row: &[Complex32] = bytemuck::cast_slice(&b.data[ib * b.v..][..b.v]);
-            let sv = fvr_core::slice::row_frequency(ib, lv) as f64 / lv as f64;
-            let k = point_frequency(&camera, a as f64 * inv_lu, sv);
-            if band.is_some_and(|rc2| band::wrapped_r2(k) >= rc2) {
-                out.push(Complex32::new(0.0, 0.0));
-                continue;
-            }
             out.push(row[a - b.cols.start] / (self.pu[a] * self.pv[ib]));
         }
         Ok(out)

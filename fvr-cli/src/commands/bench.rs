@@ -274,6 +274,7 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                 pipeline::volume_profile(&src.data, src.dims, cmd.opts.background)?
             }
         };
+        let band = cmd.opts.planned.band.resolve(cmd.views);
         for (&eps, &width) in tolerances
             .iter()
             .flat_map(|e| widths.iter().map(move |w| (e, w)))
@@ -285,7 +286,7 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                     precision: p,
                     backend: None,
                     threads: None,
-                    band: cmd.opts.planned.band.resolve(cmd.views),
+                    band,
                 };
                 let planned = pipeline::plan_request(&opts, &look)?;
                 let req = match width {
@@ -319,7 +320,7 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
                         precision: p,
                         backend: Some(backend),
                         threads: Some(threads),
-                        band: cmd.opts.planned.band.resolve(cmd.views),
+                        band,
                     };
                     let r = measure(
                         &src, &plan, &planned, &frames, &look, &reference, cmd, n, &mut notes,
@@ -611,7 +612,7 @@ fn measure(
                 .map_err(|e| Failure::core("bench slice", e))?,
         )),
         Engine::Core { spectra, .. } => {
-            core_slice_points(&spectra[0], &frames[0], reference, fr.band)?.map(widen)
+            core_slice_points(&spectra[0], &frames[0], reference)?.map(widen)
         }
         Engine::Q31(f) => {
             fixed_slice_points::<Q31, W31, CW31>(&f.spectra[0], &frames[0], reference)?
@@ -627,6 +628,20 @@ fn measure(
             look.name()
         ));
     }
+    // The points the render's band left out are 0 in its image: so at the reference points.
+    let values = values.map(|mut v| {
+        if let Some(r) = fr.band {
+            for (value, &(a, ib)) in v.iter_mut().zip(&reference.points) {
+                let k = fr
+                    .camera
+                    .frequency(a as i64, fvr_core::slice::row_frequency(ib, fr.camera.lv));
+                if fvr_core::band::wrapped_r2(k) >= r * r {
+                    *value = Complex64::new(0.0, 0.0);
+                }
+            }
+        }
+        v
+    });
     let error = values.map(|v| reference.error(&v));
     let error_closed_form = match (&src.blobs, look.cue, look.light) {
         (Some(blobs), DepthCue::None | DepthCue::Exponential { .. }, None) => {
@@ -680,7 +695,6 @@ fn core_slice_points(
     spectrum: &Spectrum,
     frame: &Frame,
     reference: &Reference,
-    band: Option<f64>,
 ) -> Result<Option<Vec<Complex32>>, Failure> {
     let plan = spectrum.plan();
     let camera =
@@ -717,15 +731,7 @@ fn core_slice_points(
         reference
             .points
             .iter()
-            .map(|&(a, ib)| {
-                // The points the render's band left out are 0 there.
-                let fb = fvr_core::slice::row_frequency(ib, camera.lv);
-                let k = camera.frequency(a as i64, fb);
-                match band {
-                    Some(r) if fvr_core::band::wrapped_r2(k) >= r * r => Complex32::new(0.0, 0.0),
-                    _ => slice[ib * cols + a],
-                }
-            })
+            .map(|&(a, ib)| slice[ib * cols + a])
             .collect(),
     ))
 }
