@@ -489,6 +489,14 @@ fn prepare_core_timed<S: Sample>(
     Ok((spec, meta))
 }
 
+impl BenchResult {
+    /// View 0's error as measured: against the exact model where the slice values are
+    /// available, else against the closed form.
+    fn measured_error(&self) -> Option<f64> {
+        self.error.or(self.error_closed_form)
+    }
+}
+
 /// The tolerance a swept width is planned with (`--sweep-width`): the tightest table fit.
 const SWEPT_WIDTH_TOLERANCE: f64 = 1e-6;
 
@@ -1091,7 +1099,7 @@ fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
     let (left, right, top, bottom) = (80.0, 200.0, 40.0, 60.0);
     let pts: Vec<(f64, f64)> = results
         .iter()
-        .filter_map(|r| r.error.or(r.error_closed_form).map(|e| (e, r.ms_per_view)))
+        .filter_map(|r| r.measured_error().map(|e| (e, r.ms_per_view)))
         .filter(|(e, m)| *e > 0.0 && *m > 0.0)
         .collect();
     let mut out = String::new();
@@ -1194,15 +1202,15 @@ fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
         let mut line: Vec<&BenchResult> = results
             .iter()
             .filter(|r| (r.n, r.precision, r.backend, r.threads) == *key)
-            .filter(|r| r.error.or(r.error_closed_form).is_some_and(|e| e > 0.0))
+            .filter(|r| r.measured_error().is_some_and(|e| e > 0.0))
             .collect();
         // Along the error axis (a tolerance sweep and a width sweep alike).
-        let error_of = |r: &BenchResult| r.error.or(r.error_closed_form).unwrap_or(1.0);
+        let error_of = |r: &BenchResult| r.measured_error().unwrap_or(1.0);
         line.sort_by(|a, b| error_of(b).total_cmp(&error_of(a)));
         let coords: Vec<String> = line
             .iter()
             .map(|r| {
-                let e = r.error.or(r.error_closed_form).unwrap_or(1.0);
+                let e = error_of(r);
                 format!("{:.1},{:.1}", px(e), py(r.ms_per_view))
             })
             .collect();
@@ -1211,7 +1219,7 @@ fn svg_plot(results: &[BenchResult], source: &str, cue: &str) -> String {
             coords.join(" ")
         ));
         for r in &line {
-            let e = r.error.or(r.error_closed_form).unwrap_or(1.0);
+            let e = error_of(r);
             out.push_str(&format!(
                 "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3.5\" fill=\"{colour}\"/>\n\
                  <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">{:.0e} w{}</text>\n",
