@@ -140,8 +140,10 @@ pub fn wrapped_r2(k: [f64; 3]) -> f64 {
             x
         }
     };
-    let w = k.map(wrap);
-    w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    // Not `k.map(wrap)`: that was compiled as a call per point, its result read back through
+    // the stack (6% of a 1e-6 view's slice time).
+    let (x, y, z) = (wrap(k[0]), wrap(k[1]), wrap(k[2]));
+    x * x + y * y + z * z
 }
 
 /// The squared radius past which a view of `lu x lv` slice points leaves points out, so that
