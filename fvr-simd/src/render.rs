@@ -85,15 +85,37 @@ struct Block {
     tail: Vec<f64>,
 }
 
-/// Vectors (4 columns each) per column block of the slice. Phase 1 hands the blocks out one at
-/// a time to whichever thread is free: a view's cost is far from even across its columns (the
-/// points near the Hermitian plane `kx = 0` or the x Nyquist take two windows, and the share
-/// of new spectrum lines per point varies), so halving the columns between two threads
-/// left one waiting 10-40% of the slice time on many views. Blocks of 16 columns keep the
-/// imbalance to a fraction of one block, and each block's column FFTs still batch 4 vectors.
+/// Vectors (4 columns each) per column block of the slice, at most. Phase 1 hands the blocks
+/// out one at a time to whichever thread is free: a view's cost is far from even across its
+/// columns (the points near the Hermitian plane `kx = 0` or the x Nyquist take two windows, the
+/// share of new spectrum lines per point varies, and the band leaves out more of the outer
+/// columns), so halving the columns between two threads left one waiting 10-40% of the slice
+/// time on many views. Blocks of 16 columns keep each block's column FFTs batching 4 vectors,
+/// but one such block is a ninth of a 256^2 slice, and at 1e-6 the thread that took the last
+/// one finished 0.4-0.6 ms after the other (`examples/views.rs`, N = 128, 2 threads); so the
+/// blocks shrink towards the end ([`block_columns`]: 16 columns while more than 48 remain,
+/// then 8 while more than 16 remain, then 4) and the wait is a fraction of a 4-column block.
 /// Fixed, not per thread count: every point's value and every column FFT are the same with 1,
 /// 2 or 3 threads, bit for bit.
 const BLOCK_VECTORS: usize = 4;
+
+/// The column ranges of the slice blocks for `cols` columns (see [`BLOCK_VECTORS`]).
+fn block_columns(cols: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let mut start = 0;
+    std::iter::from_fn(move || {
+        let left = cols.checked_sub(start).filter(|&l| l > 0)?;
+        let size = if left > 48 {
+            4 * BLOCK_VECTORS
+        } else if left > 16 {
+            8
+        } else {
+            4
+        };
+        let range = start..(start + size).min(cols);
+        start = range.end;
+        Some(range)
+    })
+}
 
 /// One thread's buffers for the row transforms.
 #[derive(Default)]
@@ -671,14 +693,14 @@ impl<'a> Renderer<'a> {
             Complex32::new(ph.cos() as f32, ph.sin() as f32) * scale
         }));
         let threads = self.team.threads();
-        let nblocks = cols.div_ceil(4 * BLOCK_VECTORS);
+        let nblocks = block_columns(cols).count();
         if self.blocks.len() < nblocks {
             self.blocks.resize_with(nblocks, Default::default);
         }
-        for (i, b) in self.blocks.iter_mut().enumerate() {
+        let mut ranges = block_columns(cols);
+        for b in self.blocks.iter_mut() {
             let b = b.get_mut().unwrap_or_else(|e| e.into_inner());
-            let start = i * 4 * BLOCK_VECTORS;
-            b.cols = start.min(cols)..(start + 4 * BLOCK_VECTORS).min(cols);
+            b.cols = ranges.next().unwrap_or(cols..cols);
             b.v = row_vectors(b.cols.len()).max(1);
             grow(&mut b.data, channels * (lv + 1) * b.v);
             grow(&mut b.scratch, lv * b.v);
