@@ -1220,3 +1220,45 @@ fn symmetrise(
         s[at(nyq, hr)] = Complex32::new(corner, 0.0);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::block_columns;
+
+    /// The blocks tile the columns in order, each a whole number of 4-column vectors but the
+    /// last, 16 columns wide until at most 48 remain, and the last blocks 4 wide.
+    #[test]
+    fn blocks_tile_the_columns_and_shrink_towards_the_end() {
+        for cols in [1, 2, 3, 4, 5, 17, 33, 49, 65, 129, 257, 513] {
+            let blocks: Vec<_> = block_columns(cols).collect();
+            let mut next = 0;
+            for (i, b) in blocks.iter().enumerate() {
+                assert_eq!(
+                    b.start, next,
+                    "{cols} columns: block {i} starts at {}",
+                    b.start
+                );
+                assert!(
+                    !b.is_empty() && b.len() <= 16,
+                    "{cols} columns: block {i} {b:?}"
+                );
+                let last = i + 1 == blocks.len();
+                assert!(last || b.len() % 4 == 0, "{cols} columns: block {i} {b:?}");
+                let left = cols - b.start;
+                let want = if left > 48 {
+                    16
+                } else if left > 16 {
+                    8
+                } else {
+                    4
+                };
+                assert_eq!(b.len(), want.min(left), "{cols} columns: block {i} {b:?}");
+                next = b.end;
+            }
+            assert_eq!(next, cols, "{cols} columns covered");
+        }
+        // A 256^2 slice (129 columns): six blocks of 16, three of 8, two of 4 and one column.
+        let sizes: Vec<usize> = block_columns(129).map(|b| b.len()).collect();
+        assert_eq!(sizes, [16, 16, 16, 16, 16, 16, 8, 8, 8, 4, 4, 1]);
+    }
+}
