@@ -2,6 +2,7 @@
 # Reproduces the README's speed and cue figures in one run, side by side on this machine:
 #   bash benches/figures.sh            # everything (~5 minutes on 2 quiet cores)
 #   bash benches/figures.sh speed      # one section: speed | widths | cues | extinction | growth | raycast | fixed
+#   ROUNDS=5 bash benches/figures.sh speed   # every fvr bench row the median of 5 rounds (`fvr bench --rounds`)
 # Every row is one `fvr bench` (or example) invocation; the command is printed above its row.
 # Figures are medians over the views; read ratios within one run, not across runs.
 set -euo pipefail
@@ -15,8 +16,8 @@ uptime
 row() { # label, then the fvr bench arguments
     local label=$1
     shift
-    echo "\$ fvr bench $*" >&2
-    "$fvr" bench "$@" --json 2>/dev/null | python3 -c '
+    echo "\$ fvr bench $* --rounds ${ROUNDS:-1}" >&2
+    "$fvr" bench "$@" --rounds "${ROUNDS:-1}" --json 2>/dev/null | python3 -c '
 import json, sys
 label = sys.argv[1]
 d = json.load(sys.stdin)

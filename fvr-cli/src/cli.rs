@@ -512,6 +512,12 @@ pub struct BenchCmd {
     /// Prepares timed per configuration (the median is reported)
     #[arg(long, value_name = "R", default_value_t = 3, help_heading = "Bench")]
     pub prepare_reps: usize,
+    /// Rounds of the view timings (every view once, then the batch passes), one after the
+    /// other: ms_per_view and batch_ms_per_view are the medians over the rounds of each round's
+    /// figure, each round's own in ms_per_view_rounds and batch_ms_per_view_rounds (on a shared
+    /// machine one round in a few can be disturbed outright)
+    #[arg(long, value_name = "R", default_value_t = 1, help_heading = "Bench")]
+    pub rounds: usize,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

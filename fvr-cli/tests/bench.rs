@@ -450,3 +450,54 @@ fn band_leaves_out_points_within_the_tolerance() {
     assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
     assert!(r.stderr.contains("--band"), "{}", r.stderr);
 }
+
+#[test]
+fn bench_repeats_the_view_timings_in_rounds() {
+    let j = bench_json(&["--phantom=blobs:24", "--views=4", "--rounds=3"]);
+    let r = &j["results"][0];
+    let rounds = |key: &str| -> Vec<f64> {
+        r[key]
+            .as_array()
+            .unwrap_or_else(|| panic!("{key} missing: {r}"))
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    for (figure, key) in [
+        ("ms_per_view", "ms_per_view_rounds"),
+        ("batch_ms_per_view", "batch_ms_per_view_rounds"),
+    ] {
+        let mut each = rounds(key);
+        assert_eq!(each.len(), 3, "{key}: {r}");
+        assert!(each.iter().all(|&m| m.is_finite() && m > 0.0), "{key}: {r}");
+        // The reported figure is the middle round.
+        each.sort_by(f64::total_cmp);
+        assert_eq!(r[figure].as_f64().unwrap(), each[1], "{figure}: {r}");
+    }
+    // The fastest view is over every round.
+    let fastest = r["ms_per_view_min"].as_f64().unwrap();
+    assert!(
+        rounds("ms_per_view_rounds").iter().all(|&m| fastest <= m),
+        "{r}"
+    );
+    // One round is the plain run: one entry each.
+    let one = bench_json(&["--phantom=blobs:24", "--views=2"]);
+    assert_eq!(
+        one["results"][0]["ms_per_view_rounds"]
+            .as_array()
+            .unwrap()
+            .len(),
+        1
+    );
+    for bad in ["0", "101", "x"] {
+        let r = fvr([
+            "bench",
+            "--phantom=blobs:24",
+            "--views=2",
+            &format!("--rounds={bad}"),
+        ]);
+        assert_eq!(r.code, 2, "--rounds={bad}: {}", r.stderr);
+        assert_eq!(r.stderr.trim().lines().count(), 1, "{}", r.stderr);
+        assert!(r.stderr.contains("rounds"), "{}", r.stderr);
+    }
+}

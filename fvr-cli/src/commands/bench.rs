@@ -4,7 +4,9 @@
 //! precision: `Plan::new_as`), prepare (timed
 //! `--prepare-reps` times, median), then K Fibonacci views (the peer script's formula)
 //! rendered one render call each after an untimed warm-up (`ms_per_view` is the median over
-//! the views of slice + inverse 2D FFT + crop), and the error of view 0:
+//! the views of slice + inverse 2D FFT + crop; with `--rounds R` the views and the batch passes
+//! are timed R times in turn and each figure is the median over the rounds, every round's kept
+//! beside it), and the error of view 0:
 //!
 //! - `error`: relative L2 of view 0's slice values at random points of the half plane (for
 //!   fixed point the slice codes of `fvr_core::slice::extract_fixed` times their block
@@ -67,15 +69,21 @@ pub struct BenchResult {
     pub envelope_ms: Option<f64>,
     /// Views (of every timed pass) whose band missed its check and were rendered whole.
     pub band_misses: Option<usize>,
-    /// Median over the views.
+    /// Median over the views (with `--rounds`, the median over the rounds of each round's).
     pub ms_per_view: f64,
+    /// Each round's median over the views.
+    pub ms_per_view_rounds: Vec<f64>,
+    /// Fastest and mean view over every round.
     pub ms_per_view_min: f64,
     pub ms_per_view_mean: f64,
     /// The same views rendered as batches of up to [`BATCH_FRAMES`] (each view whole on one
     /// thread, `Renderer::render_batch`; one after the other on the single-thread backends):
     /// wall time per view, the median over [`BATCH_PASSES`] passes over all views. The
-    /// throughput figure, timed as the peers' batch mode is.
+    /// throughput figure, timed as the peers' batch mode is (with `--rounds`, the median over
+    /// the rounds of each round's).
     pub batch_ms_per_view: f64,
+    /// Each round's batch figure.
+    pub batch_ms_per_view_rounds: Vec<f64>,
     /// Relative L2 error of view 0's slice values against the brute-force DTFT (null where
     /// the backend's slice values are not available: the core backend's jet cues). Fixed
     /// point: the slice codes before the image stage, whose Q31 roundoff
@@ -167,6 +175,12 @@ pub fn run(cmd: &BenchCmd, g: Global) -> Result<(), Failure> {
     }
     if cmd.prepare_reps == 0 {
         return Err(Failure::usage("--prepare-reps 0: give at least 1"));
+    }
+    if !(1..=100).contains(&cmd.rounds) {
+        return Err(Failure::usage(format!(
+            "--rounds {}: give 1 to 100 rounds",
+            cmd.rounds
+        )));
     }
     let look = look::resolve(&cmd.opts.look)?;
     if look.normalise.is_some() {
@@ -580,27 +594,34 @@ fn measure(
     // Warm-up (plans the FFTs, faults the pages in), view 0's image kept for the error.
     let fr = pipeline::render_frame(&frames[0], look, &mut images, &mut engine)?;
     let image0 = images[0].clone();
-    let mut ms = Vec::with_capacity(frames.len());
-    let mut widths = 0;
-    for f in frames {
-        let t = Instant::now();
-        let report = pipeline::render_frame(f, look, &mut images, &mut engine)?;
-        ms.push(t.elapsed().as_secs_f64() * 1e3);
-        widths += report.kernel_width;
-    }
     let channels = engine.channels();
     let mut batch_images = Vec::new();
     for _ in 0..frames.len().min(BATCH_FRAMES) {
         batch_images.push(buffer(channels * n_px, 0.0f32, "batch image")?);
     }
-    let mut batch_ms = Vec::with_capacity(BATCH_PASSES);
-    for _ in 0..BATCH_PASSES {
-        let t = Instant::now();
-        for batch in frames.chunks(BATCH_FRAMES) {
-            let images = &mut batch_images[..batch.len()];
-            pipeline::render_frames(batch, look, images, &mut engine)?;
+    let mut ms = Vec::with_capacity(frames.len() * cmd.rounds);
+    let (mut round_ms, mut round_batch_ms) = (Vec::new(), Vec::new());
+    let mut widths = 0;
+    for _ in 0..cmd.rounds {
+        let first = ms.len();
+        widths = 0;
+        for f in frames {
+            let t = Instant::now();
+            let report = pipeline::render_frame(f, look, &mut images, &mut engine)?;
+            ms.push(t.elapsed().as_secs_f64() * 1e3);
+            widths += report.kernel_width;
         }
-        batch_ms.push(t.elapsed().as_secs_f64() * 1e3 / frames.len() as f64);
+        round_ms.push(median(&ms[first..]));
+        let mut batch_ms = Vec::with_capacity(BATCH_PASSES);
+        for _ in 0..BATCH_PASSES {
+            let t = Instant::now();
+            for batch in frames.chunks(BATCH_FRAMES) {
+                let images = &mut batch_images[..batch.len()];
+                pipeline::render_frames(batch, look, images, &mut engine)?;
+            }
+            batch_ms.push(t.elapsed().as_secs_f64() * 1e3 / frames.len() as f64);
+        }
+        round_batch_ms.push(median(&batch_ms));
     }
     drop(batch_images);
     // Slice values of view 0 at the reference points.
@@ -687,10 +708,12 @@ fn measure(
         prepare_ms_all: prepare_ms,
         envelope_ms,
         band_misses,
-        ms_per_view: median(&ms),
+        ms_per_view: median(&round_ms),
+        ms_per_view_rounds: round_ms,
         ms_per_view_min: ms.iter().copied().fold(f64::INFINITY, f64::min),
         ms_per_view_mean: ms.iter().sum::<f64>() / ms.len() as f64,
-        batch_ms_per_view: median(&batch_ms),
+        batch_ms_per_view: median(&round_batch_ms),
+        batch_ms_per_view_rounds: round_batch_ms,
         error,
         error_closed_form,
         reference_points: reference.points.len(),
