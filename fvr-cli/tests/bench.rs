@@ -480,6 +480,22 @@ fn bench_repeats_the_view_timings_in_rounds() {
         rounds("ms_per_view_rounds").iter().all(|&m| fastest <= m),
         "{r}"
     );
+    // The readable report lists the rounds.
+    let text = fvr([
+        "bench",
+        "--phantom=blobs:24",
+        "--views=2",
+        "--rounds=2",
+        "--prepare-reps=1",
+    ]);
+    assert_eq!(text.code, 0, "{}", text.stderr);
+    let line = text
+        .stderr
+        .lines()
+        .chain(text.stdout.lines())
+        .find(|l| l.starts_with("rounds ("))
+        .unwrap_or_else(|| panic!("no rounds line: {}{}", text.stdout, text.stderr));
+    assert_eq!(line.split("; batch ms ").count(), 2, "{line}");
     // One round is the plain run: one entry each.
     let one = bench_json(&["--phantom=blobs:24", "--views=2"]);
     assert_eq!(

@@ -1322,6 +1322,27 @@ impl Report for BenchReport {
                 e(r.error_closed_form)
             ));
         }
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:.3}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        for r in self
+            .results
+            .iter()
+            .filter(|r| r.ms_per_view_rounds.len() > 1)
+        {
+            out.push_str(&format!(
+                "rounds (N {}, eps {:.0e}, {} x{}): ms/view {}; batch ms {}\n",
+                r.n,
+                r.tolerance,
+                r.backend.name(),
+                r.threads,
+                list(&r.ms_per_view_rounds),
+                list(&r.batch_ms_per_view_rounds)
+            ));
+        }
         for g in &self.growth {
             out.push_str(&format!(
                 "growth: eps {:.0e} {} {} x{}: ms/view ~ N^{:.2} over N = {:?}\n",
