@@ -204,16 +204,25 @@ pub fn kept_share(rc2: f64) -> f64 {
     }
 }
 
+/// The envelope bin of slice point `k` if it lies past the band `rc2` (wrapped `|k|^2 >=
+/// rc2`), `None` if the band keeps it: the one rule every renderer and the benchmark apply.
+#[inline(always)]
+pub fn left_out_bin(k: [f64; 3], rc2: f64) -> Option<usize> {
+    let r2 = wrapped_r2(k);
+    (r2 >= rc2).then(|| envelope_bin(r2))
+}
+
 /// Whether slice point `k` lies past the band `rc2`; if so, its bound under `bounds` is added
 /// to `tail` (the caller writes the point as 0).
 #[inline(always)]
 pub fn leaves_out(k: [f64; 3], rc2: f64, bounds: &Bounds, tail: &mut f64) -> bool {
-    let r2 = wrapped_r2(k);
-    if r2 < rc2 {
-        return false;
+    match left_out_bin(k, rc2) {
+        Some(bin) => {
+            *tail += bounds.bound2[bin];
+            true
+        }
+        None => false,
     }
-    *tail += bounds.bound2[envelope_bin(r2)];
-    true
 }
 
 /// The squared error a view's band may add: the tolerance's square less the kernel's

@@ -219,7 +219,8 @@ pub struct Renderer<'a> {
     lsq: Vec<LsAxis>,
     /// One-thread renderers of [`Renderer::render_batch`], one per thread, made on first use.
     workers: Vec<Renderer<'a>>,
-    /// Whether plain views leave out the points their tolerance does not need.
+    /// Whether unlit plain and exponentially cued views leave out the points their tolerance
+    /// does not need.
     band: bool,
     /// Per channel, the band bounds of plain views (empty unless every channel has an
     /// envelope).
@@ -925,7 +926,7 @@ struct ViewCtx<'v, 'a> {
     stages: Stages,
     /// Image rows per thread.
     per: usize,
-    /// The plain view's band, if it leaves points out.
+    /// The view's band, if it leaves points out.
     band: Option<Band<'v>>,
 }
 

@@ -1204,13 +1204,13 @@ pub(crate) struct BlockOut<'o> {
     pub pu: &'o [Complex32],
     pub pv: &'o [Complex32],
     pub shade: Option<Shading>,
-    /// A plain view's band ([`fvr_core::band`]): points past it are 0, their bounds summed into
-    /// `tail` (per channel).
+    /// The view's band ([`fvr_core::band`], plain or exponentially cued): points past it are 0,
+    /// their bounds summed into `tail` (per channel).
     pub band: Option<Band<'o>>,
     pub tail: &'o mut [f64],
 }
 
-/// The band cut of a plain view: squared radius and each channel's bounds.
+/// The band cut of a view: squared radius and each channel's bounds under the view's kernels.
 #[derive(Clone, Copy)]
 pub(crate) struct Band<'b> {
     pub rc2: f64,
@@ -1232,11 +1232,9 @@ pub(crate) fn skipped(
     let Some(b) = band else {
         return false;
     };
-    let r2 = fvr_core::band::wrapped_r2(k);
-    if r2 < b.rc2 {
+    let Some(bin) = fvr_core::band::left_out_bin(k, b.rc2) else {
         return false;
-    }
-    let bin = fvr_core::spectrum::envelope_bin(r2);
+    };
     for (c, (t, bounds)) in tail.iter_mut().zip(b.bounds).enumerate() {
         out[c * chan + at] = Complex32::new(0.0, 0.0);
         *t += bounds.bound2[bin];

@@ -664,7 +664,7 @@ fn measure(
                 let k = fr
                     .camera
                     .frequency(a as i64, fvr_core::slice::row_frequency(ib, fr.camera.lv));
-                if fvr_core::band::wrapped_r2(k) >= r * r {
+                if fvr_core::band::left_out_bin(k, r * r).is_some() {
                     *value = Complex64::new(0.0, 0.0);
                 }
             }
