@@ -586,7 +586,8 @@ pub enum BandArg {
 pub const AUTO_BAND_VIEWS: usize = 8;
 
 impl BandArg {
-    /// `auto` decided for a run of `views` views: fitted from [`AUTO_BAND_VIEWS`] on.
+    /// `auto` decided for a run of `views` views: fitted from [`AUTO_BAND_VIEWS`] on (a run's
+    /// options with it decided: [`PlannedOpts::for_views`]).
     pub fn resolve(self, views: usize) -> BandArg {
         match self {
             BandArg::Auto if views >= AUTO_BAND_VIEWS => BandArg::Fitted,
@@ -628,6 +629,14 @@ pub enum Backend {
 }
 
 impl PlannedOpts {
+    /// These options for a run of `views` views, `--band auto` decided ([`BandArg::resolve`]).
+    pub fn for_views(&self, views: usize) -> PlannedOpts {
+        PlannedOpts {
+            band: self.band.resolve(views),
+            ..self.clone()
+        }
+    }
+
     /// Refuses contradictory engine options: a fixed-point precision with `--backend simd` (fvr-simd
     /// is f32 only) or with more than one thread (the core backend has one), threads for the
     /// core backend, zero threads.

@@ -28,7 +28,7 @@ use fvr_core::prepare::{add_row_energy, profile_of};
 use fvr_core::render::view_estimate;
 use fvr_core::spectrum::{
     envelope_bin, envelope_bin_start, frequency2, Envelope, EnvelopeSums, ENVELOPE_BINS,
-    PROFILE_BINS,
+    ENVELOPE_CHUNK, PROFILE_BINS,
 };
 use fvr_core::DepthCue;
 use fvr_core::{Background, Error, Plan, Spectrum, SpectrumMeta};
@@ -195,8 +195,8 @@ impl SpectrumBuf {
         let parts = team.threads();
         let mut sums: Vec<EnvelopeSums> = (0..parts).map(|_| EnvelopeSums::default()).collect();
         let data = &self.data;
-        let x2: Vec<f64> = (0..row.div_ceil(4))
-            .map(|i| frequency2(4 * i, grid[0]))
+        let x2: Vec<f64> = (0..row.div_ceil(ENVELOPE_CHUNK))
+            .map(|i| frequency2(ENVELOPE_CHUNK * i, grid[0]))
             .collect();
         let planes: Vec<usize> = (0..grid[2]).step_by(step.max(1)).collect();
         team.run(sums.iter_mut().enumerate(), |_, (t, sums)| {
@@ -349,7 +349,6 @@ struct Scratch {
     b: Vec<f32x8>,
     /// This thread's share of the energy profile (pass 1).
     energy: [[f64; PROFILE_BINS]; 3],
-
     /// Sum of `0 * value` over the spectrum values this thread finished (pass 2): NaN exactly
     /// when one of them is infinite or NaN.
     overflow: f32x8,
@@ -483,7 +482,6 @@ fn prepare_engine(
                     for jy in 0..rows {
                         z_lines_gathered(&mut sheets, jy, row, nz, &*zfft, &t.pz, s);
                     }
-
                     let overflowed = sheets.iter().any(|p| {
                         fvr_core::image::first_non_finite(bytemuck::cast_slice(&p[..])).is_some()
                     });
@@ -545,7 +543,7 @@ impl EnvelopeAcc {
     /// [`EnvelopeSums::add_row`] with vectors of 4 values, `x2[i]` the squared x frequency of
     /// chunk i: the bin's vectors stay in registers while consecutive chunks share it.
     fn add_row(&mut self, x2: &[f64], yz: f64, row: &[Complex32]) {
-        const _: () = assert!(fvr_core::spectrum::ENVELOPE_CHUNK == 4);
+        const _: () = assert!(ENVELOPE_CHUNK == 4);
         let floats: &[f32] = bytemuck::cast_slice(row);
         let (mut bin, mut peak, mut sum, mut count) = (0, self.peak[0], self.sum[0], 0u64);
         for (i, &x) in x2.iter().enumerate() {
@@ -709,7 +707,7 @@ pub(crate) fn border_median(volume: &[f32], dims: [usize; 3]) -> f32 {
 mod envelope_tests {
     use super::*;
 
-    /// The vector envelope pass is fvr-core's scalar `EnvelopeSums::add_row` over every row:
+    /// The vector envelope pass is fvr-core's scalar one (`Spectrum::with_recorded_envelope`):
     /// the same peaks (the same f32 products) and means to f32 summation order. On this
     /// full-band volume `record_envelope` records none (its sample says no view would leave
     /// anything out); on smooth blobs it records the whole pass's envelope.
@@ -731,13 +729,12 @@ mod envelope_tests {
         smooth.record_envelope(2);
         let recorded = smooth.spectrum().unwrap().envelope().copied().unwrap();
         assert_eq!(recorded.peak, whole.peak);
-        let grid = plan.grid();
-        let row = grid[0] / 2 + 1;
-        let mut sums = EnvelopeSums::default();
-        for (r, values) in spec.data().chunks_exact(row).enumerate() {
-            sums.add_row(grid, r % grid[1], r / grid[1], values);
-        }
-        let want = sums.finish();
+        let want = *spec
+            .spectrum()
+            .unwrap()
+            .with_recorded_envelope()
+            .envelope()
+            .unwrap();
         assert_eq!(got.peak, want.peak);
         for (g, w) in got.mean.iter().zip(&want.mean) {
             assert!((g - w).abs() <= 1e-5 * w.abs(), "{g} against {w}");

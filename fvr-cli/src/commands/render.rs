@@ -77,10 +77,7 @@ pub fn run(cmd: &RenderCmd, g: Global) -> Result<(), Failure> {
     // The volumes move into prepare, which frees each once its spectrum exists.
     let volumes = std::mem::take(&mut emission.volumes);
     // One view: the band's envelope pass would cost more than it saves (`--band auto`).
-    let planned = crate::cli::PlannedOpts {
-        band: cmd.opts.planned.band.resolve(1),
-        ..cmd.opts.planned.clone()
-    };
+    let planned = cmd.opts.planned.for_views(1);
     let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &planned)?;
     times.prepare = Some(t.elapsed().as_secs_f64());
     let backgrounds = prepared.backgrounds();

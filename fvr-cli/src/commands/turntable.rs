@@ -108,10 +108,7 @@ pub fn run(cmd: &TurntableCmd, g: Global) -> Result<(), Failure> {
     let t = Instant::now();
     let bg = pipeline::background(cmd.opts.background);
     let volumes = std::mem::take(&mut emission.volumes);
-    let planned = crate::cli::PlannedOpts {
-        band: cmd.opts.planned.band.resolve(orbit.views.len()),
-        ..cmd.opts.planned.clone()
-    };
+    let planned = cmd.opts.planned.for_views(orbit.views.len());
     let prepared = pipeline::prepare_all(&plan, volumes, bg, g.progress(), &planned)?;
     times.prepare = Some(t.elapsed().as_secs_f64());
     let backgrounds = prepared.backgrounds();
