@@ -167,14 +167,36 @@ fn nyquist_checkerboard() {
         })
         .collect();
     let views = test_views(0, 0);
-    check_exact(
-        "checkerboard",
-        &volume,
-        dims,
-        1e-4,
-        &views[..6],
-        Background::Value(0.0),
-    );
+    // 2.5e-5 is just above the w 5 plan's estimate without the alternating figure (2.3e-5),
+    // which the view along x missed by 1.9x (4.4e-5): the per-sample errors of the projection
+    // axis add up where the checkerboard's signal cancels. The estimate now covers it where the
+    // kernel's error dominates; at 1e-6 the f32 roundoff, relative to an image 15x smaller than
+    // the volume's samples, is larger than the floor the estimate carries (6.3e-7 against 3.6e-7
+    // along x), which the tolerance still covers.
+    for eps in [1e-4, 2.5e-5, 1e-6] {
+        check_exact(
+            "checkerboard",
+            &volume,
+            dims,
+            eps,
+            &views[..6],
+            Background::Value(0.0),
+        );
+        let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+        for view in &views[..6] {
+            let size = covering_size(view, dims);
+            let cam = Camera::new(view, size, dims).unwrap();
+            let out = render_one(&plan, &volume, Background::Value(0.0), view, size);
+            let exact = exact_image(&volume, dims, &cam, 0.0);
+            let err = rel_l2(&out.image, &exact);
+            let estimate = plan.estimate().plain();
+            assert!(
+                eps < 1e-5 || err <= estimate,
+                "eps {eps:e} view {:?}: error {err:.3e} above the estimate {estimate:.3e}",
+                view.direction
+            );
+        }
+    }
 }
 
 #[test]
@@ -411,4 +433,65 @@ fn bad_input_is_an_error_not_a_panic() {
         render_plain(&spectrum, &view, huge, &mut img, &mut ws),
         Err(Error::InvalidImageSize { .. })
     ));
+}
+
+#[test]
+fn narrowed_axes_meet_the_tolerance() {
+    // Where the plain estimate allows, the planner takes a tap off z (or y and z), each
+    // narrowed axis with its own tuned kernel and deapodization: every view of the smooth and
+    // the full-band volume still meets the tolerance against the exact model, and the plans
+    // really are narrowed (so this runs the per-axis prepare, weights and slice).
+    let dims = [15, 13, 11];
+    let blobs = sample_blobs(dims, &random_blobs(dims, 4, 5));
+    let hard = sphere_and_slab(dims);
+    let views = test_views(6, 21);
+    let mut narrowed = 0;
+    let mut both = 0;
+    for eps in [3e-5, 1e-5, 3e-6] {
+        let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+        let widths = plan.widths();
+        let uniform = Plan::new(
+            dims,
+            &PlanRequest {
+                narrow_axes: false,
+                ..PlanRequest::tolerance(eps)
+            },
+        )
+        .unwrap();
+        assert_eq!(uniform.widths(), [uniform.kernel().width; 3]);
+        assert_eq!(
+            widths[0],
+            uniform.kernel().width,
+            "eps {eps:e}: x keeps its width"
+        );
+        if widths[2] < widths[0] {
+            narrowed += 1;
+            assert_eq!(widths[2], widths[0] - 1, "eps {eps:e}: {widths:?}");
+            assert!(
+                widths[1] == widths[0] || widths[1] == widths[2],
+                "{widths:?}"
+            );
+            both += usize::from(widths[1] < widths[0]);
+            assert_ne!(plan.deapodization(2), plan.deapodization(0));
+            assert!(plan.estimate().total() <= eps);
+            assert!(plan.estimate().plain() >= uniform.estimate().plain());
+        }
+        for (name, volume) in [("blobs", &blobs), ("sphere and slab", &hard)] {
+            check_exact(name, volume, dims, eps, &views, Background::Value(0.0));
+        }
+    }
+    // [6, 5, 5], [6, 6, 5] and [7, 6, 6] when this was written.
+    assert_eq!(narrowed, 3, "every tolerance narrows z on 15 x 13 x 11");
+    assert!(both >= 1, "and one of them y too");
+    // A plan for cued views keeps one width (chosen for the cued views' taps).
+    let cued = Plan::new(
+        dims,
+        &PlanRequest {
+            max_extinction: 0.1,
+            ..PlanRequest::tolerance(1e-5)
+        },
+    )
+    .unwrap();
+    let w = cued.widths();
+    assert!(w[1] == w[0] && w[2] == w[0], "{w:?}");
 }

@@ -550,11 +550,15 @@ fn every_cue_and_shading_matches_core() {
                         let mut img = vec![0.0f32; size.width * size.height];
                         let rep = rd.render_frame(&frame, &mut img).unwrap();
                         // Same camera and kernels; the estimate integrates each backend's own
-                        // exponential tables (fitted independently), so it agrees to the fits.
+                        // exponential tables (fitted independently, each within the plan's fit
+                        // target of the exact weights), so it agrees to the fits: 1%, or the
+                        // fit target itself where the alternating sum of a view along an axis
+                        // (which adds the per-sample differences up) sets the estimate.
                         assert_eq!(rep.camera, want_rep.camera, "{cue:?}");
                         assert_eq!(rep.kernel_width, want_rep.kernel_width, "{cue:?}");
+                        let fits = (1e-2 * want_rep.estimate).max(plan.fit_target());
                         assert!(
-                            (rep.estimate - want_rep.estimate).abs() <= 1e-2 * want_rep.estimate,
+                            (rep.estimate - want_rep.estimate).abs() <= fits,
                             "{cue:?}: estimate {} against fvr-core's {}",
                             rep.estimate,
                             want_rep.estimate

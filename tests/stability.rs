@@ -781,14 +781,32 @@ fn plain_estimates_are_within_ten_times_the_measured_error() {
     );
 }
 
+/// A volume alternating in sign along every axis (all its energy at the Nyquist corner), one
+/// sample short of the box on each axis so that its projections along the axes do not cancel.
+fn alternating(dims: [usize; 3]) -> Vec<f32> {
+    let mut v = vec![0.0f32; dims.iter().product()];
+    for z in 0..dims[2] - 1 {
+        for y in 0..dims[1] - 1 {
+            for x in 0..dims[0] - 1 {
+                v[x + dims[0] * (y + dims[1] * z)] = if (x + y + z) % 2 == 0 { 1.0 } else { -1.0 };
+            }
+        }
+    }
+    v
+}
+
 /// Exponentially cued views at R N = 1 and 4 (plans made for that R), eps 1e-3 and 1e-5: the
 /// estimate FrameReport gives, the per-view one (Plan::exponential_estimate) and the measured
-/// error, for both volumes.
+/// error, for both volumes, and (named `hard alternating`, per view only) for the alternating
+/// volume on the views along an axis, the worst case of the estimate's term for those. (Seen
+/// obliquely its image nearly cancels, and a relative error of a near-zero image is beyond
+/// any kernel: 1.1e-5 at eps 1e-5 along (0.80, 0.44, -0.41), R N = 1.)
 fn cued_ratios() -> (Ratios, Ratios) {
     let dims = [20, 18, 22];
     let views = tolerance_views();
     let (mut report, mut per_view) = (Ratios::new(), Ratios::new());
-    for (name, volume) in estimate_volumes(dims) {
+    let [smooth, hard] = estimate_volumes(dims);
+    for (name, volume) in [smooth, hard, ("hard alternating", alternating(dims))] {
         for rn in [1.0, 4.0] {
             let r = rn / 22.0;
             for eps in [1e-3, 1e-5] {
@@ -797,7 +815,11 @@ fn cued_ratios() -> (Ratios, Ratios) {
                     ..PlanRequest::tolerance(eps)
                 };
                 let p = prepared(&volume, dims, req, Background::Value(0.0));
-                for view in &views {
+                for (vi, view) in views.iter().enumerate() {
+                    let along_axis = view.direction.iter().filter(|c| **c != 0.0).count() == 1;
+                    if name == "hard alternating" && !along_axis {
+                        continue;
+                    }
                     let f = cued(
                         *view,
                         covering_size(view, dims),
@@ -809,10 +831,12 @@ fn cued_ratios() -> (Ratios, Ratios) {
                     let measured = rel_l2(&img, &exact);
                     assert!(
                         measured <= eps,
-                        "{name} R.N={rn} eps {eps:e}: {measured:.3e}"
+                        "{name} R.N={rn} eps {eps:e} view {vi}: {measured:.3e}"
                     );
-                    let kind = format!("{name} exp R.N={rn} eps {eps:.0e}");
-                    report.push((kind.clone(), rep.estimate, measured));
+                    let kind = format!("{name} exp R.N={rn} eps {eps:.0e} view {vi}");
+                    if name != "hard alternating" {
+                        report.push((kind.clone(), rep.estimate, measured));
+                    }
                     let e = p.plan.exponential_estimate(r, cam.dir).unwrap();
                     per_view.push((kind, e, measured));
                 }
@@ -828,16 +852,34 @@ fn per_view_cued_estimates_are_within_ten_times_on_full_band_data() {
     // with, is within 10x of the measured error on the full-band volume, and never below it.
     // (On smooth blobs it is up to ~175x pessimistic at R N = 4, eps 1e-3: a kernel estimate
     // cannot know that the data has no energy near the band edge.)
+    // Along an axis the estimate also covers a volume alternating along the view (energy at
+    // the axis's Nyquist: its per-sample errors add up where its signal cancels), so there it
+    // is judged against the worse of the full-band and the alternating volume's errors (the
+    // same data-independent estimate; the lists hold the same views in the same order).
     let (_, per_view) = cued_ratios();
     let _ = summarise("per-view cued", &per_view);
-    let hard: Ratios = per_view
-        .into_iter()
-        .filter(|(n, _, _)| n.starts_with("hard"))
-        .collect();
     assert!(
-        hard.iter().all(|(_, e, m)| e >= m),
+        per_view
+            .iter()
+            .filter(|(n, _, _)| n.starts_with("hard"))
+            .all(|(_, e, m)| e >= m),
         "an optimistic per-view estimate"
     );
+    let alt = |kind: &str| {
+        let key = kind.replacen("hard", "hard alternating", 1);
+        per_view.iter().find(|(n, _, _)| *n == key)
+    };
+    let hard: Ratios = per_view
+        .iter()
+        .filter(|(n, _, _)| n.starts_with("hard exp"))
+        .map(|(n, e, m)| match alt(n) {
+            Some((_, ea, ma)) => {
+                assert_eq!(e, ea, "{n}: one estimate for both volumes");
+                (n.clone(), *e, m.max(*ma))
+            }
+            None => (n.clone(), *e, *m),
+        })
+        .collect();
     let bad = summarise("per-view cued, full band", &hard);
     assert!(
         bad.is_empty(),

@@ -55,6 +55,17 @@ impl Look {
         }
     }
 
+    /// Whether the plan may narrow its z (or y and z) axis (`PlanRequest::narrow_axes`): not
+    /// for linear and Taylor cues whose higher orders contribute (a slope, or an order from 1
+    /// with R > 0), which need the full width; their order 0 alone is the plain view.
+    pub fn plan_narrow_axes(&self) -> bool {
+        match self.cue {
+            DepthCue::Linear { slope, .. } => slope == 0.0,
+            DepthCue::Taylor { extinction, order } => order == 0 || extinction == 0.0,
+            _ => true,
+        }
+    }
+
     /// The cue's name as the command line spells it.
     pub fn name(&self) -> &'static str {
         match self.cue {

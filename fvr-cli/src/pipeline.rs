@@ -315,6 +315,7 @@ pub fn plan_request(opts: &RenderOpts, look: &Look) -> Result<PlanRequest, Failu
         kernel,
         best_effort: opts.best_effort,
         max_extinction: look.plan_extinction(),
+        narrow_axes: look.plan_narrow_axes(),
         cue_widths: match opts.cue_widths {
             WidthsArg::WorstCase => CueWidths::WorstCase,
             WidthsArg::Fitted => CueWidths::Fitted,

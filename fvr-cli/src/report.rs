@@ -195,13 +195,12 @@ impl CueReport {
     pub fn new(look: &Look, plan: &Plan, frame: &FrameReport) -> Result<Self, Failure> {
         let dir = frame.camera.dir;
         let dims = plan.dims();
-        let base = plan.kernel().width;
         let widths = match look.cue {
             DepthCue::Exponential { extinction } => plan
                 .exponential_widths(extinction, dir)
                 .map_err(|e| Failure::core("--extinction", e))?,
             DepthCue::ExponentialConvolved { width, .. } => [width; 3],
-            _ => [base; 3],
+            _ => plan.widths(),
         };
         let depth: f64 = (0..3).map(|d| dir[d].abs() * dims[d] as f64).sum();
         let (linear, taylor_order, paper_width) = match look.cue {

@@ -144,6 +144,12 @@ pub struct PlanRequest {
     pub weights: Weights,
     /// How exponentially cued views choose their widths (worst case by default).
     pub cue_widths: CueWidths,
+    /// Whether the planner may take a tap off the z axis, or off y and z, where the plain
+    /// estimate still meets the tolerance ([`Plan::kernels`]; true by default). The linear and
+    /// Taylor cues interpolate with the plain widths (their order 0 is the plain view) but their
+    /// higher orders need more of the kernel's accuracy than the plain estimate keeps: plan
+    /// them with `false`.
+    pub narrow_axes: bool,
     /// The energy profile of the volume the plan is for ([`crate::prepare::energy_profile`]),
     /// or `None` (the default) for any volume. With a profile the kernel is the narrowest
     /// whose *data-aware* estimate for that profile meets the tolerance, instead of the worst
@@ -172,6 +178,7 @@ impl Default for PlanRequest {
             max_extinction: 0.0,
             weights: Weights::LeastSquares,
             cue_widths: CueWidths::WorstCase,
+            narrow_axes: true,
             profile: None,
         }
     }
@@ -287,7 +294,11 @@ pub struct Plan {
     grid: [usize; 3],
     shape: KernelShape,
     table: KernelTable,
-    deapod: Deapodization,
+    /// Per axis: the kernel its weights and deapodization come from (`shape` on every axis
+    /// unless the planner narrowed some, [`Plan::kernels`]).
+    shapes: [KernelShape; 3],
+    /// Per axis: the deapodization prepare divides that axis by, from `shapes[d]`.
+    deapods: [Deapodization; 3],
     weights: Weights,
     cue_widths: CueWidths,
     axis_tables: [KernelTable; 3],
@@ -423,7 +434,8 @@ impl Plan {
                 grid,
                 shape,
                 table,
-                deapod,
+                shapes: [shape; 3],
+                deapods: [deapod; 3],
                 weights,
                 cue_widths: request.cue_widths,
                 axis_tables,
@@ -543,6 +555,20 @@ impl Plan {
                 (None, _) => plan.with_cue_widths()?,
             };
         }
+        // A tap fewer on y and z where the tolerance allows it: a plain plan's taps per point are
+        // wx wy wz, and a narrower x axis would not load fewer vectors (rows of 8 taps are one
+        // f32x16 whatever their count from 5 up). Cued plans keep one width, chosen above for
+        // their cued views' cost.
+        let narrowable = request.narrow_axes
+            && !fixed
+            && !cued
+            && plan.weights == Weights::LeastSquares
+            && !plan.shape.family.is_classic()
+            && plan.shape.width > 2
+            && plan.estimate.total() <= eps;
+        if narrowable {
+            plan = plan.narrowest(eps, &candidate)?;
+        }
         let total = plan.estimate.total();
         // Best effort accepts a large error, never an unbounded one (exp(R N / 2) past f32).
         if (total > eps && !request.best_effort) || !total.is_finite() {
@@ -566,9 +592,19 @@ impl Plan {
     pub fn sigma(&self) -> f64 {
         sigma_eff(self.dims, self.grid)
     }
-    /// The kernel chosen.
+    /// The kernel chosen: the x axis's, and the widest (see [`Plan::kernels`]).
     pub fn kernel(&self) -> KernelShape {
         self.shape
+    }
+    /// The kernel of each axis (x, y, z): [`Plan::kernel`] on every axis, unless the planner
+    /// narrowed the y or z axis by a tap where the tolerance allows it (plain plans with
+    /// least-squares weights; each narrowed axis with its own tuned shape and deapodization).
+    pub fn kernels(&self) -> [KernelShape; 3] {
+        self.shapes
+    }
+    /// Taps per axis of a plain view (x, y, z).
+    pub fn widths(&self) -> [usize; 3] {
+        self.shapes.map(|s| s.width)
     }
     /// The kernel as the slice loop evaluates it.
     pub fn table(&self) -> &KernelTable {
@@ -609,7 +645,8 @@ impl Plan {
             plain[d] = self.axis_error(d);
             shifted[d] = self.shifted_axis_error(d, r * dir[d], fit_target)?;
         }
-        let kernel = combine_oblique(&shifted).max(combine_aligned(&shifted));
+        let along = projection_axes(Some(dir), self.dims);
+        let kernel = combine_oblique(&shifted).max(combine_aligned(&shifted, along));
         let roundoff = self.floor * amplification(&shifted, &plain);
         Ok(libm::sqrt(kernel * kernel + roundoff * roundoff))
     }
@@ -640,9 +677,9 @@ impl Plan {
         self.floor
     }
 
-    /// The deapodization the spectrum is prepared with.
-    pub fn deapodization(&self) -> &Deapodization {
-        &self.deapod
+    /// The deapodization the spectrum is prepared with along axis `d` (x, y, z).
+    pub fn deapodization(&self, d: usize) -> &Deapodization {
+        &self.deapods[d.min(2)]
     }
 
     /// How the interpolation weights are obtained.
@@ -680,7 +717,13 @@ impl Plan {
             }
             Weights::Kernel => {
                 let delta = self.grid[d] as f64 * a / (2.0 * core::f64::consts::PI);
-                Ok(ComplexTable::continued(&self.shape, delta, self.table.degree(), fit_target)?.0)
+                Ok(ComplexTable::continued(
+                    &self.shapes[d],
+                    delta,
+                    self.table.degree(),
+                    fit_target,
+                )?
+                .0)
             }
         }
     }
@@ -701,13 +744,19 @@ impl Plan {
         };
         let fit_target = self.fit_target();
         let axes = [0, 1, 2].map(|d| {
+            // H is each axis's own kernel: a narrowed axis is deapodized by its own.
+            let own = if self.shapes[d] == self.shape {
+                self.table
+            } else {
+                KernelTable::fit_to(&self.shapes[d], fit_target)?.0
+            };
             ComplexTable::convolved(
-                &self.table,
+                &own,
                 r * dir[d],
                 self.dims[d],
                 self.grid[d],
                 w,
-                self.table.degree(),
+                own.degree(),
                 fit_target,
             )
         });
@@ -787,15 +836,19 @@ impl Plan {
         let mut out = [blank; crate::slice::JET_LEN];
         match self.weights {
             Weights::LeastSquares => {
-                let sys =
-                    AxisSystem::new(self.shape.width, self.dims[d], self.grid[d], &self.deapod)?;
+                let sys = AxisSystem::new(
+                    self.shapes[d].width,
+                    self.dims[d],
+                    self.grid[d],
+                    &self.deapods[d],
+                )?;
                 for (m, t) in out.iter_mut().enumerate().take(len) {
                     *t = sys.jet_table(kappa, m, self.table.degree(), fit_target)?;
                 }
             }
             Weights::Kernel => {
                 let tables = crate::kernel::view::DerivativeTables::new(
-                    &self.shape,
+                    &self.shapes[d],
                     len,
                     self.table.degree() + 2,
                 )?;
@@ -822,7 +875,7 @@ impl Plan {
     ) -> Result<ComplexTable, Error> {
         let d = d.min(2);
         let fit_target = self.fit_target();
-        AxisSystem::new(width, self.dims[d], self.grid[d], &self.deapod)?.complex_table(
+        AxisSystem::new(width, self.dims[d], self.grid[d], &self.deapods[d])?.complex_table(
             a,
             self.table.degree(),
             fit_target,
@@ -842,7 +895,7 @@ impl Plan {
     /// the plan's reach table when `a` is within it, else by trying widths one by one.
     fn cue_axis_width(&self, d: usize, a: f64, fit_target: f64) -> Result<usize, Error> {
         let a = libm::fabs(a);
-        let base = self.shape.width;
+        let base = self.shapes[d].width;
         if a == 0.0 {
             return Ok(base);
         }
@@ -871,7 +924,7 @@ impl Plan {
         Ok(axis_error_of(
             table.width(),
             |t, u| table.value(t, u),
-            &self.deapod,
+            &self.deapods[d],
             self.dims[d],
             self.grid[d],
             |x| libm::exp(-a * x),
@@ -917,12 +970,15 @@ impl Plan {
         let r_max = self.max_extinction;
         let (dims, grid) = (self.dims, self.grid);
         for d in 0..3 {
-            if let Some(same) = (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
+            let same_axis = |e: usize| {
+                dims[e] == dims[d] && grid[e] == grid[d] && self.shapes[e] == self.shapes[d]
+            };
+            if let Some(same) = (0..d).find(|&e| same_axis(e)) {
                 self.cue_reach[d] = self.cue_reach[same];
                 continue;
             }
             let budget = self.axis_budget(d);
-            for w in self.shape.width..=MAX_WIDTH {
+            for w in self.shapes[d].width..=MAX_WIDTH {
                 // Bisection for the largest |a| <= r_max this width serves; the error there is
                 // the worst this width contributes to any view (it grows with |a|).
                 if self.shifted_error_at(d, w, r_max)?.worst() <= budget {
@@ -978,7 +1034,7 @@ impl Plan {
         };
         if self.cue_widths == CueWidths::Fitted {
             let cap = planned.unwrap_or([MAX_WIDTH; 3]);
-            let mut widths = [0, 1, 2].map(|d| self.shape.width.min(cap[d]));
+            let mut widths = [0, 1, 2].map(|d| self.shapes[d].width.min(cap[d]));
             if Some(widths) != planned {
                 let mut tables = tables_at(&mut table, widths)?;
                 let mut e = judge(&tables);
@@ -1061,7 +1117,7 @@ impl Plan {
     pub fn exponential_widths(&self, r: f64, dir: [f64; 3]) -> Result<[usize; 3], Error> {
         let fit_target = self.fit_target();
         match self.weights {
-            Weights::Kernel => Ok([self.shape.width; 3]),
+            Weights::Kernel => Ok(self.shapes.map(|s| s.width)),
             Weights::LeastSquares => {
                 let w = [0, 1, 2].map(|d| self.cue_axis_width(d, r * dir[d], fit_target));
                 Ok([w[0]?, w[1]?, w[2]?])
@@ -1074,7 +1130,7 @@ impl Plan {
         axis_error_of(
             t.width(),
             |tap, u| Complex64::new(t.value(tap, u), 0.0),
-            &self.deapod,
+            &self.deapods[d],
             self.dims[d],
             self.grid[d],
             |_| 1.0,
@@ -1086,7 +1142,7 @@ impl Plan {
         Ok(axis_error_of(
             table.width(),
             |t, u| table.value(t, u),
-            &self.deapod,
+            &self.deapods[d],
             self.dims[d],
             self.grid[d],
             |x| libm::exp(-a * x),
@@ -1118,7 +1174,8 @@ impl Plan {
     ) -> f64 {
         let bins = |d: usize| profile.map(|p| &p.bins[d]);
         let weighted = |e: &[AxisError; 3]| [0, 1, 2].map(|d| e[d].weighted(bins(d)));
-        let combine = |e: &[AxisError; 3]| combine_oblique(e).max(combine_aligned(e));
+        let along = projection_axes(Some(dir), self.dims);
+        let combine = |e: &[AxisError; 3]| combine_oblique(e).max(combine_aligned(e, along));
         let plain = weighted(&self.plain_errors);
         let r = cue.extinction();
         match (cue, exponential) {
@@ -1129,7 +1186,7 @@ impl Plan {
                     axis_error_of(
                         t.taps(),
                         |tap, u| t.tap_value(tap, u),
-                        &self.deapod,
+                        &self.deapods[d],
                         self.dims[d],
                         self.grid[d],
                         |x| libm::exp(-a * x),
@@ -1151,7 +1208,7 @@ impl Plan {
         // For a given volume, its data-aware estimate (what `frame_estimate` says of its
         // plain views); for any volume, the worst position's.
         let plain = [0, 1, 2].map(|d| plain[d].weighted(self.profile.as_ref().map(|p| &p.bins[d])));
-        let kernel = combine_oblique(&plain).max(combine_aligned(&plain));
+        let kernel = combine_oblique(&plain).max(combine_aligned(&plain, [true; 3]));
         Ok(ErrorEstimate {
             kernel,
             roundoff: self.floor,
@@ -1160,12 +1217,51 @@ impl Plan {
         })
     }
 
+    /// This plan with its y and z axes, or its z axis alone, taking the kernel a tap narrower
+    /// (its shape tuned by `candidate` as the planner tunes its own widths): the fewest taps
+    /// per point that still meet `eps`, or this plan if neither does. (Never y alone: the
+    /// backends compile fast paths for `[w, w, w]`, `[w, w, w - 1]` and `[w, w - 1, w - 1]`.)
+    /// Not inlined: its plans stay off the planner's stack frame when it does not run (a
+    /// firmware plan for a cue, `docs/firmware.md`).
+    #[inline(never)]
+    fn narrowest(
+        self,
+        eps: f64,
+        candidate: &dyn Fn(KernelShape) -> Result<Plan, Error>,
+    ) -> Result<Plan, Error> {
+        let w = self.shape.width - 1;
+        let beta0 = default_beta(w, sigma_eff(self.dims, self.grid));
+        let narrow = tune_beta(self.shape.family, w, beta0, candidate)?;
+        let with = |axes: &[usize]| -> Result<Plan, Error> {
+            let mut p = self;
+            for &d in axes {
+                p.shapes[d] = narrow.shapes[d];
+                p.deapods[d] = narrow.deapods[d];
+                p.axis_tables[d] = narrow.axis_tables[d];
+            }
+            p.plain_errors = p.plain_axis_errors();
+            p.estimate = p.estimate_errors()?;
+            Ok(p)
+        };
+        let both = with(&[1, 2])?;
+        if both.estimate.total() <= eps {
+            return Ok(both);
+        }
+        let z = with(&[2])?;
+        Ok(if z.estimate.total() <= eps { z } else { self })
+    }
+
     fn plain_axis_errors(&self) -> [AxisError; 3] {
         let (dims, grid) = (self.dims, self.grid);
         let mut plain = [AxisError::default(); 3];
         for d in 0..3 {
             // Axes of equal length and grid (a cubic volume) share one measurement.
-            plain[d] = match (0..d).find(|&e| dims[e] == dims[d] && grid[e] == grid[d]) {
+            let same_axis = |e: usize| {
+                dims[e] == dims[d]
+                    && grid[e] == grid[d]
+                    && self.axis_tables[e] == self.axis_tables[d]
+            };
+            plain[d] = match (0..d).find(|&e| same_axis(e)) {
                 Some(same) => plain[same],
                 None => self.axis_error(d),
             };
@@ -1212,7 +1308,7 @@ impl Plan {
             worst = worst.max(combine_oblique(&e));
             if dir.iter().filter(|c| **c != 0.0).count() == 1 {
                 // A view along an axis pins every axis's offset.
-                worst = worst.max(combine_aligned(&e));
+                worst = worst.max(combine_aligned(&e, projection_axes(Some(dir), self.dims)));
             }
             amp = amp.max(amplification(&e, &plain));
         }
@@ -1499,9 +1595,30 @@ fn combine_oblique(e: &[AxisError; 3]) -> f64 {
     libm::sqrt(bias * bias + var)
 }
 
-/// The axis-aligned-view combination of per-axis errors.
-fn combine_aligned(e: &[AxisError; 3]) -> f64 {
-    e.iter().map(|a| a.aligned).sum()
+/// The axis-aligned-view combination of per-axis errors: every axis at its aligned offset,
+/// and an axis the view may project along (`along`, [`projection_axes`]) with its alternating
+/// figure where that is larger (the worst such axis).
+fn combine_aligned(e: &[AxisError; 3], along: [bool; 3]) -> f64 {
+    let sum: f64 = e.iter().map(|a| a.aligned).sum();
+    let extra = (0..3)
+        .filter(|&d| along[d])
+        .map(|d| (e[d].alternating - e[d].aligned).max(0.0))
+        .fold(0.0, f64::max);
+    sum + extra
+}
+
+/// The axes a view along `dir` projects along, for [`combine_aligned`]: an axis whose ray
+/// drifts less than half a voxel sideways across the volume's depth along it (so an
+/// alternating volume still projects as one), every axis when the direction is not known.
+fn projection_axes(dir: Option<[f64; 3]>, dims: [usize; 3]) -> [bool; 3] {
+    let Some(dir) = dir else {
+        return [true; 3];
+    };
+    [0, 1, 2].map(|d| {
+        let c = libm::fabs(dir[d]);
+        let side = libm::sqrt((1.0 - c * c).max(0.0));
+        c > 0.0 && side * (dims[d] as f64) < 0.5 * c
+    })
 }
 
 /// How much more the shifted kernels' weights cancel than the plain ones: the product over axes
@@ -1523,6 +1640,8 @@ pub(crate) struct AxisError {
     pub aligned: f64,
     /// Largest sum of |weights| over offsets.
     pub l1: f64,
+    /// Relative error of the projection along this axis of a volume alternating along it.
+    pub alternating: f64,
     /// Absolute errors at each energy-profile bin's central sample.
     pub bins: [BinError; PROFILE_BINS],
     /// Bins used (the axis length when it is shorter than [`PROFILE_BINS`]).
@@ -1561,10 +1680,18 @@ impl AxisError {
         if norm.is_nan() || norm <= 0.0 {
             return *self;
         }
+        let aligned = libm::sqrt(aligned / norm);
         AxisError {
             mean: mean / norm,
             rms: libm::sqrt(rms / norm),
-            aligned: libm::sqrt(aligned / norm),
+            aligned,
+            // The alternating sum comes from the same face errors as the aligned figure: scaled
+            // as the profile scales that.
+            alternating: if self.aligned > 0.0 {
+                self.alternating * (aligned / self.aligned).min(1.0)
+            } else {
+                self.alternating
+            },
             ..*self
         }
     }
@@ -1680,7 +1807,59 @@ pub(crate) fn axis_error_of(
         }
     }
     out.bin_count = bins;
+    out.alternating = alternating_error(w, &psi_u[U_SAMPLES], aligned_u, deapod, n, m, &target);
     out
+}
+
+/// The relative error of the projection along an axis (frequency 0 on it: offset `u`, weights
+/// `psi`) of a volume alternating in sign along it, all its energy at the axis's Nyquist: the
+/// per-position errors are summed with alternating signs, so an error that oscillates between
+/// neighbouring samples (as it does near the faces) adds up where the signal cancels to one
+/// sample's worth. The worst run of odd length from a face (the whole axis when `n` is odd;
+/// on an even axis the signal of the whole run cancels to 0, and a volume one sample shorter
+/// inside the box does not). The Nyquist checkerboard of the hard cases measured 4.4e-5 along
+/// x at w 5 (15 x 13 x 11, eps 1e-4) where the figures at single positions gave 2.3e-5.
+fn alternating_error(
+    w: usize,
+    psi: &[Complex64; MAX_WIDTH],
+    u: f64,
+    deapod: &Deapodization,
+    n: usize,
+    m: usize,
+    target: &impl Fn(f64) -> f64,
+) -> f64 {
+    let half = (n as f64 - 1.0) * 0.5;
+    let tau = 2.0 * core::f64::consts::PI;
+    let at = |i: usize| {
+        let x = i as f64 - half;
+        let xi = x / m as f64;
+        let mut acc = Complex64::new(0.0, 0.0);
+        for (t, p) in psi.iter().enumerate().take(w) {
+            let (sn, cs) = libm::sincos(tau * ((w as f64 * 0.5 - t as f64) - u) * xi);
+            acc += Complex64::new(cs, sn) * *p;
+        }
+        let want = target(x);
+        (acc / deapod.transform(xi) - want, want)
+    };
+    let runs = if n % 2 == 1 {
+        [(0, n), (0, n)]
+    } else {
+        [(0, n - 1), (1, n)]
+    };
+    let mut worst = 0.0f64;
+    for (lo, hi) in runs {
+        let (mut err, mut sig) = (Complex64::new(0.0, 0.0), 0.0);
+        for i in lo..hi {
+            let (e, want) = at(i);
+            let s = if (i - lo) % 2 == 0 { 1.0 } else { -1.0 };
+            err += e * s;
+            sig += want * s;
+        }
+        if libm::fabs(sig) > 0.0 {
+            worst = worst.max(err.norm() / libm::fabs(sig));
+        }
+    }
+    worst
 }
 
 #[cfg(test)]

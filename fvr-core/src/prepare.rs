@@ -205,9 +205,9 @@ pub fn prepare_as<'a, S: Sample, V: Voxel>(
     let (exps_a, rest) = rest.split_at_mut(lay.exps_a);
     let (exps_b, _) = rest.split_at_mut(lay.exps_b);
 
-    let deapod = plan.deapodization();
     for (d, table) in [&mut *dx, &mut *dy, &mut *dz].into_iter().enumerate() {
         let centre = (dims[d] as f64 - 1.0) * 0.5;
+        let deapod = plan.deapodization(d);
         for (i, v) in table.iter_mut().enumerate() {
             *v = S::deapod_entry(deapod.factor((i as f64 - centre) / grid[d] as f64));
         }

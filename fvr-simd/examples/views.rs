@@ -137,7 +137,7 @@ fn main() {
                         for iy in 0..part.y_len {
                             let f0 = 2 * x0 + part.y_offset[iy] + part.z_offset[iz];
                             let b0 = addr0 + 4 * f0;
-                            for l in (b0 / 64)..(b0 + 8 * setup.width()).div_ceil(64) {
+                            for l in (b0 / 64)..(b0 + 8 * setup.widths()[0]).div_ceil(64) {
                                 let l = l - addr0 / 64;
                                 if l / 64 < seen.len() && seen[l / 64] & (1 << (l % 64)) == 0 {
                                     seen[l / 64] |= 1 << (l % 64);
@@ -155,11 +155,13 @@ fn main() {
                 let su = a as f64 / lu as f64;
                 let kf = [0, 1, 2].map(|d| su * cam.right[d] + sv * cam.up[d]);
                 total += 1;
-                let entries = match setup.width() {
-                    5 => setup.fast_entries::<f32x16, 5>(data, kf, &mut pair),
-                    6 => setup.fast_entries::<f32x16, 6>(data, kf, &mut pair),
-                    7 => setup.fast_entries::<f32x16, 7>(data, kf, &mut pair),
-                    8 => setup.fast_entries::<f32x16, 8>(data, kf, &mut pair),
+                let entries = match setup.widths() {
+                    [5, 5, 5] => setup.fast_entries::<f32x16, 5, 5, 5>(data, kf, &mut pair),
+                    [6, 6, 6] => setup.fast_entries::<f32x16, 6, 6, 6>(data, kf, &mut pair),
+                    [7, 7, 7] => setup.fast_entries::<f32x16, 7, 7, 7>(data, kf, &mut pair),
+                    [8, 8, 8] => setup.fast_entries::<f32x16, 8, 8, 8>(data, kf, &mut pair),
+                    [8, 8, 7] => setup.fast_entries::<f32x16, 8, 8, 7>(data, kf, &mut pair),
+                    [8, 7, 7] => setup.fast_entries::<f32x16, 8, 7, 7>(data, kf, &mut pair),
                     _ => 0,
                 };
                 if entries == 0 {

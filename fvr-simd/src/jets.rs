@@ -65,7 +65,6 @@ impl JetTables {
         }
         let len = len.clamp(1, JET_LEN);
         let fit = plan.fit_target();
-        let width = plan.kernel().width;
         let start = plan.table().degree();
         // Coefficients past `len`: zero weights (fvr-core's blank tables).
         let blank = CueTable::from_complex(&fvr_core::kernel::view::ComplexTable::scaled(
@@ -74,7 +73,7 @@ impl JetTables {
         ));
         let mut out = Vec::with_capacity(3);
         for d in 0..3 {
-            let sys = crate::lsq::cached(cache, plan, width, d)?;
+            let sys = crate::lsq::cached(cache, plan, plan.widths()[d], d)?;
             let mut tables = [blank; JET_LEN];
             for (m, t) in tables.iter_mut().enumerate().take(len) {
                 *t = sys.jet_table(scale * dir[d], m, start, fit)?;

@@ -149,6 +149,8 @@ pub struct LsAxis {
     width: usize,
     n: usize,
     m: f64,
+    /// The deapodization the system was built for (axes of one plan may differ).
+    deapod: Deapodization,
     /// Positions, padded with zero-weight entries to a multiple of 4.
     x: Vec<f64>,
     /// `c(x)` (0 in the padding).
@@ -224,6 +226,7 @@ impl LsAxis {
             width,
             n,
             m: mf,
+            deapod: *deapod,
             x,
             c,
             e_re,
@@ -407,13 +410,13 @@ pub fn cached<'c>(
     d: usize,
 ) -> Result<&'c LsAxis, Error> {
     let (n, m) = (plan.dims()[d], plan.grid()[d]);
-    let i = match cache
-        .iter()
-        .position(|s| s.width() == width && s.samples() == n && s.grid() == m)
-    {
+    let deapod = plan.deapodization(d);
+    let i = match cache.iter().position(|s| {
+        s.width() == width && s.samples() == n && s.grid() == m && s.deapod == *deapod
+    }) {
         Some(i) => i,
         None => {
-            cache.push(LsAxis::new(width, n, m, plan.deapodization())?);
+            cache.push(LsAxis::new(width, n, m, deapod)?);
             cache.len() - 1
         }
     };
@@ -475,7 +478,7 @@ mod tests {
                 let a = r * dir[d] / norm;
                 let want = plan.exponential_table(d, a, fit).unwrap();
                 let sys =
-                    LsAxis::new(widths[d], dims[d], plan.grid()[d], plan.deapodization()).unwrap();
+                    LsAxis::new(widths[d], dims[d], plan.grid()[d], plan.deapodization(d)).unwrap();
                 let got = sys.table(a, plan.table().degree(), fit).unwrap();
                 assert_eq!(got.width(), want.width());
                 assert_eq!(got.degree(), want.degree(), "axis {d}");

@@ -634,9 +634,9 @@ fn xy_plane(
 fn tables(plan: &Plan) -> Option<Tables> {
     let dims = plan.dims();
     let grid = plan.grid();
-    let correction = plan.deapodization();
     let deapod = |d: usize| -> Vec<f32> {
         let centre = (dims[d] as f64 - 1.0) * 0.5;
+        let correction = plan.deapodization(d);
         (0..dims[d])
             .map(|i| correction.factor((i as f64 - centre) / grid[d] as f64) as f32)
             .collect()

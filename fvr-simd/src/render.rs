@@ -982,17 +982,28 @@ impl ViewCtx<'_, '_> {
     fn fill(&self, o: BlockOut) {
         match &self.job.kernels {
             Kernels::Plain => {
-                // Widths up to 8 get a fast path compiled for their width; wider kernels (and
-                // every point the fast path declines) take the general one.
-                let f = match (self.setup.width(), self.setup.vectors()) {
-                    (1, _) => fill_block::<f32x8, 1, 1>,
-                    (2, _) => fill_block::<f32x8, 2, 1>,
-                    (3, _) => fill_block::<f32x8, 3, 1>,
-                    (4, _) => fill_block::<f32x8, 4, 1>,
-                    (5, _) => fill_block::<f32x16, 5, 2>,
-                    (6, _) => fill_block::<f32x16, 6, 2>,
-                    (7, _) => fill_block::<f32x16, 7, 2>,
-                    (8, _) => fill_block::<f32x16, 8, 2>,
+                // Widths up to 8 get a fast path compiled for their widths (the planner's z
+                // axis, or y and z, may be a tap narrower than x); wider kernels (and every
+                // point the fast path declines) take the general one.
+                let f = match self.setup.widths() {
+                    [1, 1, 1] => fill_block::<f32x8, 1, 1, 1, 1>,
+                    [2, 2, 2] => fill_block::<f32x8, 2, 2, 2, 1>,
+                    [3, 3, 3] => fill_block::<f32x8, 3, 3, 3, 1>,
+                    [4, 4, 4] => fill_block::<f32x8, 4, 4, 4, 1>,
+                    [4, 4, 3] => fill_block::<f32x8, 4, 4, 3, 1>,
+                    [4, 3, 3] => fill_block::<f32x8, 4, 3, 3, 1>,
+                    [5, 5, 5] => fill_block::<f32x16, 5, 5, 5, 2>,
+                    [5, 5, 4] => fill_block::<f32x16, 5, 5, 4, 2>,
+                    [5, 4, 4] => fill_block::<f32x16, 5, 4, 4, 2>,
+                    [6, 6, 6] => fill_block::<f32x16, 6, 6, 6, 2>,
+                    [6, 6, 5] => fill_block::<f32x16, 6, 6, 5, 2>,
+                    [6, 5, 5] => fill_block::<f32x16, 6, 5, 5, 2>,
+                    [7, 7, 7] => fill_block::<f32x16, 7, 7, 7, 2>,
+                    [7, 7, 6] => fill_block::<f32x16, 7, 7, 6, 2>,
+                    [7, 6, 6] => fill_block::<f32x16, 7, 6, 6, 2>,
+                    [8, 8, 8] => fill_block::<f32x16, 8, 8, 8, 2>,
+                    [8, 8, 7] => fill_block::<f32x16, 8, 8, 7, 2>,
+                    [8, 7, 7] => fill_block::<f32x16, 8, 7, 7, 2>,
                     _ => {
                         // Real kernels of 9..16 taps: the table fast path with the plan's
                         // real per-axis tables.

@@ -321,8 +321,9 @@ pub fn window<W: Weight, const NV: usize>(
     acc
 }
 
-/// [`window`] with the kernel width `N` fixed at compile time (fully unrolled loops, offsets
-/// and weights in registers) and rows of `NV` vectors of type `V`, without bounds checks.
+/// [`window`] with the kernel widths fixed at compile time (`N` x taps, `NY` y taps, `NZ` z
+/// taps: fully unrolled loops, offsets and weights in registers) and rows of `NV` vectors of
+/// type `V`, without bounds checks.
 ///
 /// # Safety
 ///
@@ -330,7 +331,14 @@ pub fn window<W: Weight, const NV: usize>(
 /// offset is non-negative.
 #[inline(always)]
 #[allow(unsafe_code)]
-pub unsafe fn window_n<W: Weight, V: Vector, const N: usize, const NV: usize>(
+pub unsafe fn window_n<
+    W: Weight,
+    V: Vector,
+    const N: usize,
+    const NY: usize,
+    const NZ: usize,
+    const NV: usize,
+>(
     data: &[f32],
     base: usize,
     z_offset: &[i32; 8],
@@ -339,10 +347,10 @@ pub unsafe fn window_n<W: Weight, V: Vector, const N: usize, const NV: usize>(
     y_weight: &[W; 8],
 ) -> [V; NV] {
     let mut acc = [V::zero(); NV];
-    for iz in 0..N {
+    for iz in 0..NZ.min(8) {
         let zb = base + z_offset[iz] as usize;
         let mut plane = [V::zero(); NV];
-        for iy in 0..N {
+        for iy in 0..NY.min(8) {
             let at = zb + y_offset[iy] as usize;
             for (k, p) in plane.iter_mut().enumerate() {
                 // SAFETY: `at + V::FLOATS * (k + 1) <= base + max z offset + max y offset +
@@ -546,7 +554,8 @@ pub struct Setup {
     negative: [bool; 3],
     /// Float offsets per storage row index along y and z.
     stride: [usize; 3],
-    width: usize,
+    /// Taps per axis (the plan's [`fvr_core::Plan::widths`]).
+    widths: [usize; 3],
     /// Vectors of taps per axis for the Horner loop (1 for w <= 8, else 2).
     tap_vectors: usize,
     degree: usize,
@@ -565,8 +574,8 @@ pub struct Setup {
     /// `[e][0]` the x coefficients of its direct window (taps up to `Mx/2`) and `[e][1]` those
     /// of its wrapped window, read mirrored from `x = Mx/2 - e` (tap `w - 1 - pos`).
     nyquist_coeffs: [[[f32x8; MAX_DEGREE + 1]; 2]; 8],
-    /// All ones in the lanes of real taps (`t < width`).
-    valid: i32x8,
+    /// Per axis, all ones in the lanes of real taps (`t < widths[d]`).
+    valid: [i32x8; 3],
     /// Every float offset into the spectrum fits an i32 (the fast path computes them so).
     fits_i32: bool,
 }
@@ -631,10 +640,10 @@ impl FastTaps {
     /// A view's slice touches 1.5-5 MB of the spectrum, nearly all of it not in cache. Only
     /// kernels up to [`PREFETCH_MAX_WIDTH`] wide do this (wider, it costs more than it hides).
     #[inline(always)]
-    pub(crate) fn prefetch<const N: usize>(&self, data: &[f32]) {
-        for iz in 0..N {
+    pub(crate) fn prefetch<const N: usize, const NY: usize, const NZ: usize>(&self, data: &[f32]) {
+        for iz in 0..NZ.min(8) {
             let zb = self.base + self.zo[iz] as usize;
-            for iy in 0..N {
+            for iy in 0..NY.min(8) {
                 let at = zb + self.yo[iy] as usize;
                 prefetch(data, at);
                 prefetch(data, at + 2 * N - 1);
@@ -645,18 +654,22 @@ impl FastTaps {
 
 /// The load half of [`Setup::fast_point`].
 #[inline(always)]
-pub fn fast_finish<V: Vector, const N: usize>(data: &[f32], p: &FastTaps) -> Complex32 {
+pub fn fast_finish<V: Vector, const N: usize, const NY: usize, const NZ: usize>(
+    data: &[f32],
+    p: &FastTaps,
+) -> Complex32 {
     // Another channel of the same plan has the same length; anything shorter is a bug.
     assert!(
         data.len() >= p.len,
         "fast taps checked for a longer spectrum"
     );
-    // SAFETY: `p` came from `Setup::fast_setup::<V, N>` on a spectrum of `p.len <=
+    // SAFETY: `p` came from `Setup::fast_setup::<V, N, NY, NZ>` on a spectrum of `p.len <=
     // data.len()` floats, which checked `base + max y + max z + V::FLOATS <= p.len`:
     // window_n's contract (offsets are non-negative, masked row indices times positive
     // strides, and fit i32).
     #[allow(unsafe_code)]
-    let [acc] = unsafe { window_n::<f32, V, N, 1>(data, p.base, &p.zo, &p.zw, &p.yo, &p.yw) };
+    let [acc] =
+        unsafe { window_n::<f32, V, N, NY, NZ, 1>(data, p.base, &p.zo, &p.zw, &p.yo, &p.yw) };
     let (l0, l1) = crate::simd::duplicate_lanes(p.wx);
     let v = acc.mul(V::from_halves(l0, l1)).reduce_complex();
     let v = if p.flip { v.conj() } else { v };
@@ -789,28 +802,33 @@ impl Setup {
             ],
             negative: [signs[0] < 0.0, signs[1] < 0.0, signs[2] < 0.0],
             stride: [2, 2 * row, 2 * row * g[1]],
-            width: table.width(),
-            tap_vectors: if table.width() <= 8 { 1 } else { 2 },
+            widths: tables.map(|t| t.width()),
+            tap_vectors: if tables.iter().all(|t| t.width() <= 8) {
+                1
+            } else {
+                2
+            },
             degree,
             coeffs,
             fast_coeffs,
             mirror_coeffs,
             nyquist_coeffs,
-            valid: i32x8::new(
-                [0, 1, 2, 3, 4, 5, 6, 7].map(|t| if t < table.width() { -1 } else { 0 }),
-            ),
+            valid: tables.map(|t| {
+                i32x8::new([0, 1, 2, 3, 4, 5, 6, 7].map(|l| if l < t.width() { -1 } else { 0 }))
+            }),
             fits_i32: 2 * spectrum.data().len() + 64 < i32::MAX as usize,
         }
     }
 
-    /// Kernel width.
-    pub fn width(&self) -> usize {
-        self.width
+    /// Taps per axis (x, y, z).
+    pub fn widths(&self) -> [usize; 3] {
+        self.widths
     }
 
-    /// `f32x8` vectors an x window needs (`ceil(w / 4)`).
+    /// `f32x8` vectors an x window needs (`ceil(w / 4)`, the widest axis's `w`: the general
+    /// path's windows hold any axis's taps).
     pub fn vectors(&self) -> usize {
-        self.width.div_ceil(4)
+        self.widths.iter().max().map_or(1, |w| w.div_ceil(4))
     }
 
     /// All tap weights of one axis at offset `u` (Horner in `v = 2u - 1`, vectors of taps).
@@ -849,7 +867,7 @@ impl Setup {
         let q = (j + i32x8::splat(m / 2)) >> self.log2[d];
         let sign = (q & i32x8::splat(if self.negative[d] { 1 } else { 0 })) << 31u32;
         let w: f32x8 = bytemuck::cast(bytemuck::cast::<f32x8, i32x8>(w) ^ sign);
-        let lanes = (off & self.valid).reduce_max();
+        let lanes = (off & self.valid[d]).reduce_max();
         (off.to_array(), w.to_array(), lanes.max(0) as usize)
     }
 
@@ -857,25 +875,25 @@ impl Setup {
     /// (no mirror, no wrap), every load inside `data`. Same value as [`Setup::point`] +
     /// [`evaluate`], with the width known at compile time and the x weights kept in a register.
     #[inline(always)]
-    pub fn fast_point<V: Vector, const N: usize>(
+    pub fn fast_point<V: Vector, const N: usize, const NY: usize, const NZ: usize>(
         &self,
         data: &[f32],
         k: [f64; 3],
     ) -> Option<Complex32> {
         let mut p = FastTaps::default();
-        self.fast_setup::<V, N>(data, k, &mut p)
-            .then(|| fast_finish::<V, N>(data, &p))
+        self.fast_setup::<V, N, NY, NZ>(data, k, &mut p)
+            .then(|| fast_finish::<V, N, NY, NZ>(data, &p))
     }
 
     /// The setup half of [`Setup::fast_point`]: everything but the loads.
     #[inline(always)]
-    pub fn fast_setup<V: Vector, const N: usize>(
+    pub fn fast_setup<V: Vector, const N: usize, const NY: usize, const NZ: usize>(
         &self,
         data: &[f32],
         k: [f64; 3],
         out: &mut FastTaps,
     ) -> bool {
-        let Some(at) = self.fast_start::<V, N>(k) else {
+        let Some(at) = self.fast_start::<V, N, NY, NZ>(k) else {
             return false;
         };
         self.fast_direct::<V, N>(data, at, out)
@@ -887,13 +905,13 @@ impl Setup {
     /// value is the sum of [`fast_finish`] over the entries. The fold and the tap starts are
     /// computed once for both tries.
     #[inline(always)]
-    pub fn fast_entries<V: Vector, const N: usize>(
+    pub fn fast_entries<V: Vector, const N: usize, const NY: usize, const NZ: usize>(
         &self,
         data: &[f32],
         k: [f64; 3],
         out: &mut [FastTaps; 2],
     ) -> usize {
-        let Some(at) = self.fast_start::<V, N>(k) else {
+        let Some(at) = self.fast_start::<V, N, NY, NZ>(k) else {
             return 0;
         };
         if self.fast_direct::<V, N>(data, at, &mut out[0]) {
@@ -905,18 +923,25 @@ impl Setup {
 
     /// What every fast point needs first: the folded frequency's tap starts, the Horner
     /// arguments `2u - 1` per axis, the flip and the sign; `None` if the fast path cannot
-    /// take width `N` with vectors `V` at all.
+    /// take widths `N`, `NY`, `NZ` with vectors `V` at all.
     #[inline(always)]
-    fn fast_start<V: Vector, const N: usize>(&self, k: [f64; 3]) -> Option<FastStart> {
-        if N > 8 || 2 * N > V::FLOATS || N != self.width || !self.fits_i32 {
+    fn fast_start<V: Vector, const N: usize, const NY: usize, const NZ: usize>(
+        &self,
+        k: [f64; 3],
+    ) -> Option<FastStart> {
+        let widths = [N, NY, NZ];
+        if widths.iter().any(|&w| w > 8) || 2 * N > V::FLOATS || widths != self.widths {
+            return None;
+        }
+        if !self.fits_i32 {
             return None;
         }
         let (k, flip, sign) = fold_x(k, self.negative[0]);
-        let half = N as f64 * 0.5;
+        let half = widths.map(|w| w as f64 * 0.5);
         let mut start = [0i64; 3];
         let mut v = [ZERO; 3];
         for d in 0..3 {
-            let p = self.grid[d] as f64 * k[d] - half;
+            let p = self.grid[d] as f64 * k[d] - half[d];
             let j0 = p.ceil();
             start[d] = exact_int(j0);
             v[d] = f32x8::splat(2.0 * ((j0 - p) as f32) - 1.0);
@@ -1096,7 +1121,7 @@ impl Setup {
         } else {
             (&mut part.z_offset, &mut part.z_weight)
         };
-        for t in 0..self.width {
+        for t in 0..self.widths[d] {
             let j = mirror * (start + t as i64);
             let q = (j + m / 2) >> self.log2[d];
             let r = (j & (m - 1)) as usize;
@@ -1113,12 +1138,12 @@ impl Setup {
     /// decomposed: `Q(k) = sign * flip?(direct + conj mirrored)`.
     #[inline(always)]
     pub fn point(&self, k: [f64; 3], taps: &mut PointTaps<f32>) -> PointFix {
-        let w = self.width;
+        let [w, wy, wz] = self.widths;
         let (k, flip, sign) = fold_x(k, self.negative[0]);
         let mut start = [0i64; 3];
         let mut weights = [[0.0f32; MAX_WIDTH]; 3];
         for d in 0..3 {
-            let p = self.grid[d] as f64 * k[d] - w as f64 * 0.5;
+            let p = self.grid[d] as f64 * k[d] - self.widths[d] as f64 * 0.5;
             let j0 = p.ceil();
             start[d] = j0 as i64;
             weights[d] = self.weights(d, (j0 - p) as f32);
@@ -1147,14 +1172,14 @@ impl Setup {
             }
         }
         if d.x_len > 0 {
-            d.y_len = w;
-            d.z_len = w;
+            d.y_len = wy;
+            d.z_len = wz;
             self.axis(1, start[1], &weights[1], 1, d);
             self.axis(2, start[2], &weights[2], 1, d);
         }
         if m.x_len > 0 {
-            m.y_len = w;
-            m.z_len = w;
+            m.y_len = wy;
+            m.z_len = wz;
             self.axis(1, start[1], &weights[1], -1, m);
             self.axis(2, start[2], &weights[2], -1, m);
         }
@@ -1373,7 +1398,13 @@ pub(crate) fn walk_block(
 
 /// Fills the block `o` with the plain (real-weight) slice of every spectrum of `datas` (the
 /// channels of one plan: the per-point setup is shared, the loads run once per channel).
-pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
+pub(crate) fn fill_block<
+    V: Vector,
+    const N: usize,
+    const NY: usize,
+    const NZ: usize,
+    const NV: usize,
+>(
     setup: &Setup,
     datas: &[&[f32]],
     camera: &fvr_core::Camera,
@@ -1409,13 +1440,13 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
             let m = point_multiplier(o.pu, o.pv, &o.shade, p, k);
             // At most two entries per point and CHUNK points per call: room for two is left.
             let entries = match fast[n..].first_chunk_mut::<2>() {
-                Some(pair) => setup.fast_entries::<V, N>(first, k, pair),
+                Some(pair) => setup.fast_entries::<V, N, NY, NZ>(first, k, pair),
                 None => 0,
             };
             if entries > 0 {
                 for i in n..n + entries {
                     if N <= PREFETCH_MAX_WIDTH {
-                        fast[i].prefetch::<N>(first);
+                        fast[i].prefetch::<N, NY, NZ>(first);
                     }
                     slot[i] = p.at;
                     mul[i] = m;
@@ -1439,7 +1470,7 @@ pub(crate) fn fill_block<V: Vector, const N: usize, const NV: usize>(
                 .zip(&mul[..n])
                 .zip(&add[..n])
             {
-                let v = fast_finish::<V, N>(data, t) * m;
+                let v = fast_finish::<V, N, NY, NZ>(data, t) * m;
                 chan[at] = if add { chan[at] + v } else { v };
             }
         }
@@ -1489,10 +1520,10 @@ mod tests {
         // The farthest row ends exactly at data.len(): 104 + 400 + 80 + 16 = 600.
         let base = 104;
         // SAFETY: base + max z + max y + 16 = 600 = data.len() (window_n's contract).
-        let [real] = unsafe { window_n::<f32, f32x16, 5, 1>(&data, base, &zo, &w, &yo, &w) };
+        let [real] = unsafe { window_n::<f32, f32x16, 5, 5, 5, 1>(&data, base, &zo, &w, &yo, &w) };
         // SAFETY: as above.
         let [cplx] =
-            unsafe { window_n::<Complex32, f32x16, 5, 1>(&data, base, &zo, &wc, &yo, &wc) };
+            unsafe { window_n::<Complex32, f32x16, 5, 5, 5, 1>(&data, base, &zo, &wc, &yo, &wc) };
         let mut part = Part::<f32>::empty();
         let mut partc = Part::<Complex32>::empty();
         for t in 0..5 {
@@ -1538,7 +1569,10 @@ mod tests {
     #[cfg_attr(miri, ignore = "plans and prepares spectra: hours under Miri")]
     fn mirrored_fast_windows_match_the_general_path() {
         use fvr_core::{Background, Plan, PlanRequest};
-        fn check<V: Vector, const N: usize>(plan: &Plan, dims: [usize; 3]) {
+        fn check<V: Vector, const N: usize, const NY: usize, const NZ: usize>(
+            plan: &Plan,
+            dims: [usize; 3],
+        ) {
             let volume: Vec<f32> = (0..dims.iter().product::<usize>())
                 .map(|i| ((i * 7919 % 1013) as f32 - 500.0) * 1e-3)
                 .collect();
@@ -1567,10 +1601,10 @@ mod tests {
                 let fix = setup.point(k, &mut taps);
                 let want = evaluate::<f32, 4>(data, &taps);
                 let want = (if fix.flip { want.conj() } else { want }) * fix.sign;
-                if setup.fast_entries::<V, N>(data, k, &mut pair) == 2 {
+                if setup.fast_entries::<V, N, NY, NZ>(data, k, &mut pair) == 2 {
                     hits += 1;
-                    let got =
-                        fast_finish::<V, N>(data, &pair[0]) + fast_finish::<V, N>(data, &pair[1]);
+                    let got = fast_finish::<V, N, NY, NZ>(data, &pair[0])
+                        + fast_finish::<V, N, NY, NZ>(data, &pair[1]);
                     assert!(
                         (got - want).norm() <= 1e-5 * (1.0 + want.norm()),
                         "w {N}, k {k:?}: {got} vs {want}"
@@ -1586,23 +1620,40 @@ mod tests {
                 1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7,
             ] {
                 let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
-                let w = plan.table().width();
+                let w = plan.widths();
                 widths.push(w);
                 match w {
-                    2 => check::<f32x8, 2>(&plan, dims),
-                    3 => check::<f32x8, 3>(&plan, dims),
-                    4 => check::<f32x8, 4>(&plan, dims),
-                    5 => check::<f32x16, 5>(&plan, dims),
-                    6 => check::<f32x16, 6>(&plan, dims),
-                    7 => check::<f32x16, 7>(&plan, dims),
-                    8 => check::<f32x16, 8>(&plan, dims),
+                    [2, 2, 2] => check::<f32x8, 2, 2, 2>(&plan, dims),
+                    [3, 3, 3] => check::<f32x8, 3, 3, 3>(&plan, dims),
+                    [4, 4, 4] => check::<f32x8, 4, 4, 4>(&plan, dims),
+                    [4, 4, 3] => check::<f32x8, 4, 4, 3>(&plan, dims),
+                    [4, 3, 3] => check::<f32x8, 4, 3, 3>(&plan, dims),
+                    [5, 5, 5] => check::<f32x16, 5, 5, 5>(&plan, dims),
+                    [5, 5, 4] => check::<f32x16, 5, 5, 4>(&plan, dims),
+                    [5, 4, 4] => check::<f32x16, 5, 4, 4>(&plan, dims),
+                    [6, 6, 6] => check::<f32x16, 6, 6, 6>(&plan, dims),
+                    [6, 6, 5] => check::<f32x16, 6, 6, 5>(&plan, dims),
+                    [6, 5, 5] => check::<f32x16, 6, 5, 5>(&plan, dims),
+                    [7, 7, 7] => check::<f32x16, 7, 7, 7>(&plan, dims),
+                    [7, 7, 6] => check::<f32x16, 7, 7, 6>(&plan, dims),
+                    [7, 6, 6] => check::<f32x16, 7, 6, 6>(&plan, dims),
+                    [8, 8, 8] => check::<f32x16, 8, 8, 8>(&plan, dims),
+                    [8, 8, 7] => check::<f32x16, 8, 8, 7>(&plan, dims),
+                    [8, 7, 7] => check::<f32x16, 8, 7, 7>(&plan, dims),
                     _ => {}
                 }
             }
         }
         for w in 3..=8 {
-            assert!(widths.contains(&w), "width {w} not covered: {widths:?}");
+            assert!(
+                widths.iter().any(|v| v[0] == w),
+                "width {w} not covered: {widths:?}"
+            );
         }
+        assert!(
+            widths.iter().any(|v| v[2] < v[0]),
+            "no narrowed plan covered: {widths:?}"
+        );
     }
 
     /// `window_taps` (the depth cues' accumulation) against the scalar sum for complex

@@ -51,8 +51,10 @@ pub struct BenchResult {
     pub backend: Backend,
     pub threads: usize,
     pub kernel: &'static str,
-    /// Taps per axis of the plan's kernel.
+    /// Taps per axis of the plan's kernel (its x axis, the widest).
     pub kernel_width: usize,
+    /// Taps of a plain view per axis (x, y, z): the planner may take a tap off z, or y and z.
+    pub kernel_widths: [usize; 3],
     /// Taps per axis of view 0's interpolation (wider for a cued view).
     pub view_kernel_width: usize,
     /// The mean over the views of their widest axis's taps (cued views' widths vary by
@@ -514,6 +516,15 @@ impl BenchResult {
 /// The tolerance a swept width is planned with (`--sweep-width`): the tightest table fit.
 const SWEPT_WIDTH_TOLERANCE: f64 = 1e-6;
 
+/// `8` for a plan of one width, `8,8,7` for one with narrowed axes.
+fn widths_label(w: [usize; 3]) -> String {
+    if w[1] == w[0] && w[2] == w[0] {
+        w[0].to_string()
+    } else {
+        format!("{},{},{}", w[0], w[1], w[2])
+    }
+}
+
 /// Frames per batch of the batch timing (the peers' batch mode renders 64 views per call).
 pub const BATCH_FRAMES: usize = 64;
 /// Timed passes of the batch timing over all views.
@@ -697,6 +708,7 @@ fn measure(
         threads: planned.thread_count(),
         kernel: k.family.name(),
         kernel_width: k.width,
+        kernel_widths: plan.widths(),
         view_kernel_width: fr.kernel_width,
         view_kernel_width_mean: widths as f64 / frames.len().max(1) as f64,
         sigma: plan.sigma(),
@@ -1287,7 +1299,7 @@ impl Report for BenchReport {
             self.machine.date
         );
         out.push_str(&format!(
-            "{:>5} {:>8} {:>4} {:>7} {:>3} {:>8} {:>7} {:>11} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
+            "{:>5} {:>8} {:>4} {:>7} {:>3} {:>10} {:>7} {:>11} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
             "N",
             "eps",
             "prec",
@@ -1305,14 +1317,18 @@ impl Report for BenchReport {
         for r in &self.results {
             let e = |v: Option<f64>| v.map_or("n/a".into(), |x| format!("{x:.2e}"));
             out.push_str(&format!(
-                "{:>5} {:>8} {:>4} {:>7} {:>3} {:>8} {:>7.2} {:>11.2} {:>10.3} {:>10.3} {:>10.3} \
+                "{:>5} {:>8} {:>4} {:>7} {:>3} {:>10} {:>7.2} {:>11.2} {:>10.3} {:>10.3} {:>10.3} \
                  {:>10} {:>10}\n",
                 r.n,
                 format!("{:.0e}", r.tolerance),
                 r.precision,
                 r.backend.name(),
                 r.threads,
-                format!("{} ({})", r.kernel_width, r.view_kernel_width),
+                format!(
+                    "{} ({})",
+                    widths_label(r.kernel_widths),
+                    r.view_kernel_width
+                ),
                 r.sigma,
                 r.prepare_ms,
                 r.ms_per_view,
