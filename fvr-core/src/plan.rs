@@ -1231,8 +1231,7 @@ impl Plan {
     ) -> Result<Plan, Error> {
         let w = self.shape.width - 1;
         let beta0 = default_beta(w, sigma_eff(self.dims, self.grid));
-        let narrow = tune_beta(self.shape.family, w, beta0, candidate)?;
-        let with = |axes: &[usize]| -> Result<Plan, Error> {
+        let with = |narrow: &Plan, axes: &[usize]| -> Result<Plan, Error> {
             let mut p = self;
             for &d in axes {
                 p.shapes[d] = narrow.shapes[d];
@@ -1243,11 +1242,17 @@ impl Plan {
             p.estimate = p.estimate_errors()?;
             Ok(p)
         };
-        let both = with(&[1, 2])?;
+        // The narrower shape tuned for the narrowed plan's own estimate (the axes' errors
+        // combine with the wider ones', which weights mean and spread otherwise than in a
+        // plan of one width).
+        let on = |axes: &'static [usize]| {
+            move |shape: KernelShape| -> Result<Plan, Error> { with(&candidate(shape)?, axes) }
+        };
+        let both = tune_beta(self.shape.family, w, beta0, &on(&[1, 2]))?;
         if both.estimate.total() <= eps {
             return Ok(both);
         }
-        let z = with(&[2])?;
+        let z = tune_beta(self.shape.family, w, beta0, &on(&[2]))?;
         Ok(if z.estimate.total() <= eps { z } else { self })
     }
 
