@@ -23,9 +23,11 @@ label = sys.argv[1]
 d = json.load(sys.stdin)
 g = lambda x: "-" if x is None else "%.2g" % x
 for r in d["results"]:
-    print("| %s | %s | %s | %s | %g | %d (%.1f) | %s | %.3f | %.3f | %.3f | %.1f | %s |" % (
+    w = r.get("kernel_widths", [r["kernel_width"]] * 3)
+    plain = str(w[0]) if w[1] == w[0] and w[2] == w[0] else ",".join(map(str, w))
+    print("| %s | %s | %s | %s | %g | %s; %d (%.1f) | %s | %.3f | %.3f | %.3f | %.1f | %s |" % (
         label, r.get("precision", "f32"), r["backend"], r["threads"], r["sigma"],
-        r["view_kernel_width"], r["view_kernel_width_mean"],
+        plain, r["view_kernel_width"], r["view_kernel_width_mean"],
         g(r["error"]), r["ms_per_view"], r["ms_per_view_min"], r["batch_ms_per_view"],
         r["prepare_ms"], g(r.get("envelope_ms"))))
 ' "$label"
@@ -33,7 +35,7 @@ for r in d["results"]:
 
 header() {
     echo
-    echo "| case | precision | backend | threads | sigma | w view 0 (mean) | error vs exact | ms/view median | ms/view min | batch ms/view | prepare ms | envelope ms |"
+    echo "| case | precision | backend | threads | sigma | plan w; view 0 w (mean) | error vs exact | ms/view median | ms/view min | batch ms/view | prepare ms | envelope ms |"
     echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 }
 

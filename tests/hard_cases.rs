@@ -480,6 +480,47 @@ fn narrowed_axes_meet_the_tolerance() {
             check_exact(name, volume, dims, eps, &views, Background::Value(0.0));
         }
     }
+    // Spectra of a narrowed and of a uniform plan with the same x kernel were divided by
+    // different y/z deapodizations: they are not channels of one plan.
+    let eps = 1e-5;
+    let narrow = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
+    let uniform = Plan::new(
+        dims,
+        &PlanRequest {
+            narrow_axes: false,
+            ..PlanRequest::tolerance(eps)
+        },
+    )
+    .unwrap();
+    assert_eq!(narrow.kernel(), uniform.kernel());
+    let spectrum_of = |plan: &Plan, spec: &mut Vec<Complex32>| {
+        spec.resize(plan.spectrum_len(), Complex32::new(0.0, 0.0));
+        let mut scratch = vec![Complex32::new(0.0, 0.0); plan.prepare_scratch_len()];
+        prepare(plan, &blobs, Background::Value(0.0), spec, &mut scratch).unwrap();
+    };
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    spectrum_of(&narrow, &mut a);
+    spectrum_of(&uniform, &mut b);
+    let (sa, sb) = (
+        fvr_core::Spectrum::from_parts(&narrow, &a, 0.0).unwrap(),
+        fvr_core::Spectrum::from_parts(&uniform, &b, 0.0).unwrap(),
+    );
+    let view = View::along([0.3, 0.5, 0.8]);
+    let size = covering_size(&view, dims);
+    let frame = fvr_core::render::Frame::plain(view, size);
+    let mut ws =
+        vec![Complex32::new(0.0, 0.0); narrow.memory_for_view(&view, size).unwrap().workspace];
+    let (mut ia, mut ib) = (
+        vec![0.0f32; size.width * size.height],
+        vec![0.0f32; size.width * size.height],
+    );
+    let got = fvr_core::render::render_channels(
+        &[&sa, &sb],
+        &frame,
+        &mut [&mut ia[..], &mut ib[..]],
+        &mut ws,
+    );
+    assert_eq!(got.unwrap_err(), Error::SpectrumMismatch);
     // [6, 5, 5], [6, 6, 5] and [7, 6, 6] when this was written.
     assert_eq!(narrowed, 3, "every tolerance narrows z on 15 x 13 x 11");
     assert!(both >= 1, "and one of them y too");

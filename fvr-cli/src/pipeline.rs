@@ -387,10 +387,10 @@ pub fn plan_for_volumes(
         let profile = volume_profile(v, dims, opts.background)?;
         let fitted = PlanRequest { profile, ..*req };
         let p = plan(dims, &fitted, precision)?;
-        if best
-            .as_ref()
-            .is_none_or(|b| p.kernel().width > b.kernel().width)
-        {
+        // The widest plan serves every channel: most taps per point (a plan may narrow z, or
+        // y and z, by a tap), then the widest x.
+        let taps = |q: &Plan| (q.widths().iter().product::<usize>(), q.kernel().width);
+        if best.as_ref().is_none_or(|b| taps(&p) > taps(b)) {
             best = Some(p);
         }
     }

@@ -56,7 +56,10 @@ pub struct PlanReport {
     /// estimate, and the kernel was chosen to leave room for it.
     pub precision: &'static str,
     pub kernel: &'static str,
+    /// Taps of the x axis (the widest).
     pub width: usize,
+    /// Taps per axis of a plain view (x, y, z): z, or y and z, may be a tap narrower.
+    pub kernel_widths: [usize; 3],
     pub beta: f64,
     /// The smallest effective oversampling over the axes.
     pub sigma: f64,
@@ -84,6 +87,7 @@ impl PlanReport {
             precision: plan.precision().name(),
             kernel: k.family.name(),
             width: k.width,
+            kernel_widths: plan.widths(),
             beta: k.beta,
             sigma: plan.sigma(),
             grid: plan.grid(),
@@ -531,7 +535,12 @@ fn plan_lines(out: &mut String, p: &PlanReport) {
             "{}: kernel {} w={}{beta}, sigma {:.2}, grid {}{bg}",
             p.precision,
             p.kernel,
-            p.width,
+            if p.kernel_widths.iter().all(|&w| w == p.width) {
+                p.width.to_string()
+            } else {
+                let w = p.kernel_widths;
+                format!("{},{},{}", w[0], w[1], w[2])
+            },
             p.sigma,
             dims(p.grid)
         ),

@@ -564,7 +564,7 @@ impl Plan {
             && !cued
             && plan.weights == Weights::LeastSquares
             && !plan.shape.family.is_classic()
-            && plan.shape.width > 2
+            && plan.shape.width >= 4
             && plan.estimate.total() <= eps;
         if narrowable {
             plan = plan.narrowest(eps, &candidate)?;
@@ -606,7 +606,8 @@ impl Plan {
     pub fn widths(&self) -> [usize; 3] {
         self.shapes.map(|s| s.width)
     }
-    /// The kernel as the slice loop evaluates it.
+    /// The kernel ([`Plan::kernel`], the x axis's) as the slice loop evaluates it; each axis's
+    /// own weights are [`Plan::axis_tables`].
     pub fn table(&self) -> &KernelTable {
         &self.table
     }
@@ -820,6 +821,18 @@ impl Plan {
         ])
     }
 
+    /// Taps of axis `d` for jets of `len` coefficients (least-squares weights): the plain
+    /// view's width for order 0 alone (so it is the plain view), the plan's full width when
+    /// higher orders contribute (their weights need more taps than a narrowed axis keeps: the
+    /// linear cue measured 1.28e-3 at a 1e-3 tolerance on a plan narrowed to [4,4,3]).
+    pub fn jet_width(&self, d: usize, len: usize) -> usize {
+        if len > 1 {
+            self.shape.width
+        } else {
+            self.shapes[d.min(2)].width
+        }
+    }
+
     /// The linear and Taylor cues' weights for axis `d`: the jet coefficients `(kappa x)^m / m!`
     /// of the depth weight `exp(kappa x_d)`, `m = 0..len`, by least squares or from the
     /// kernel's derivatives (`phi^(m)(s) / m!` times `(i M kappa / 2 pi)^m`).
@@ -837,7 +850,7 @@ impl Plan {
         match self.weights {
             Weights::LeastSquares => {
                 let sys = AxisSystem::new(
-                    self.shapes[d].width,
+                    self.jet_width(d, len),
                     self.dims[d],
                     self.grid[d],
                     &self.deapods[d],
@@ -1156,7 +1169,9 @@ impl Plan {
     ///   errors add coherently and their fluctuations in quadrature, `(sum |mu_d|)^2 + sum var_d`;
     /// - axis-aligned views (and views in a coordinate plane) sample some axes at one offset for
     ///   the whole slice (a grid-aligned frequency, or a slice grid commensurate with the padded
-    ///   grid), so those errors add coherently, `sum_d |e_d(u_aligned)|`.
+    ///   grid), so those errors add coherently, `sum_d |e_d(u_aligned)|`, and the axis the view
+    ///   projects along adds its alternating figure where that is larger
+    ///   ([`AxisError::alternating`]).
     ///
     /// For the exponential cue each axis carries the shift of its component of V; the worst
     /// directions are along an axis (the whole shift on one axis) and the diagonal.
@@ -1248,12 +1263,15 @@ impl Plan {
         let on = |axes: &'static [usize]| {
             move |shape: KernelShape| -> Result<Plan, Error> { with(&candidate(shape)?, axes) }
         };
-        let both = tune_beta(self.shape.family, w, beta0, &on(&[1, 2]))?;
-        if both.estimate.total() <= eps {
-            return Ok(both);
+        // A narrowing the tables cannot be built for is one not taken: the plan stands.
+        for axes in [&[1usize, 2][..], &[2][..]] {
+            if let Ok(p) = tune_beta(self.shape.family, w, beta0, &on(axes)) {
+                if p.estimate.total() <= eps {
+                    return Ok(p);
+                }
+            }
         }
-        let z = tune_beta(self.shape.family, w, beta0, &on(&[2]))?;
-        Ok(if z.estimate.total() <= eps { z } else { self })
+        Ok(self)
     }
 
     fn plain_axis_errors(&self) -> [AxisError; 3] {

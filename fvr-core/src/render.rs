@@ -321,7 +321,8 @@ fn check_frame<'p, S: Sample>(
         || spectra.iter().any(|s| {
             s.plan().dims() != plan.dims()
                 || s.plan().grid() != plan.grid()
-                || s.plan().kernel() != plan.kernel()
+                || s.plan().kernels() != plan.kernels()
+                || s.plan().axis_tables() != plan.axis_tables()
         })
     {
         return Err(Error::SpectrumMismatch);

@@ -331,7 +331,8 @@ pub struct JetAxis {
 }
 
 impl JetAxis {
-    /// The axis with tables for coefficients `0..len` (all of one width).
+    /// The axis with tables for coefficients `0..len` (all of one width; the blank tables past
+    /// `len` may be of another, zero weights either way).
     pub fn new(tables: [ComplexTable; JET_LEN], len: usize) -> JetAxis {
         JetAxis {
             tables,

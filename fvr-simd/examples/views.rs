@@ -157,8 +157,14 @@ fn main() {
                 total += 1;
                 let entries = match setup.widths() {
                     [5, 5, 5] => setup.fast_entries::<f32x16, 5, 5, 5>(data, kf, &mut pair),
+                    [5, 5, 4] => setup.fast_entries::<f32x16, 5, 5, 4>(data, kf, &mut pair),
+                    [5, 4, 4] => setup.fast_entries::<f32x16, 5, 4, 4>(data, kf, &mut pair),
                     [6, 6, 6] => setup.fast_entries::<f32x16, 6, 6, 6>(data, kf, &mut pair),
+                    [6, 6, 5] => setup.fast_entries::<f32x16, 6, 6, 5>(data, kf, &mut pair),
+                    [6, 5, 5] => setup.fast_entries::<f32x16, 6, 5, 5>(data, kf, &mut pair),
                     [7, 7, 7] => setup.fast_entries::<f32x16, 7, 7, 7>(data, kf, &mut pair),
+                    [7, 7, 6] => setup.fast_entries::<f32x16, 7, 7, 6>(data, kf, &mut pair),
+                    [7, 6, 6] => setup.fast_entries::<f32x16, 7, 6, 6>(data, kf, &mut pair),
                     [8, 8, 8] => setup.fast_entries::<f32x16, 8, 8, 8>(data, kf, &mut pair),
                     [8, 8, 7] => setup.fast_entries::<f32x16, 8, 8, 7>(data, kf, &mut pair),
                     [8, 7, 7] => setup.fast_entries::<f32x16, 8, 7, 7>(data, kf, &mut pair),

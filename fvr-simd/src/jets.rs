@@ -73,7 +73,7 @@ impl JetTables {
         ));
         let mut out = Vec::with_capacity(3);
         for d in 0..3 {
-            let sys = crate::lsq::cached(cache, plan, plan.widths()[d], d)?;
+            let sys = crate::lsq::cached(cache, plan, plan.jet_width(d, len), d)?;
             let mut tables = [blank; JET_LEN];
             for (m, t) in tables.iter_mut().enumerate().take(len) {
                 *t = sys.jet_table(scale * dir[d], m, start, fit)?;

@@ -1005,8 +1005,9 @@ impl ViewCtx<'_, '_> {
                     [8, 8, 7] => fill_block::<f32x16, 8, 8, 7, 2>,
                     [8, 7, 7] => fill_block::<f32x16, 8, 7, 7, 2>,
                     _ => {
-                        // Real kernels of 9..16 taps: the table fast path with the plan's
-                        // real per-axis tables.
+                        // Real kernels of 9..16 taps, and narrowed widths without a fast path
+                        // of their own: the table fast path with the plan's real per-axis
+                        // tables.
                         let tables = self.spectra[0].plan().axis_tables();
                         let setup = TableSetup::new(&self.spectra[0], tables);
                         return tables_dispatch(&setup, self.datas, self.camera, o);

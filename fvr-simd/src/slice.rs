@@ -327,8 +327,8 @@ pub fn window<W: Weight, const NV: usize>(
 ///
 /// # Safety
 ///
-/// `base + max(z_offset[..N]) + max(y_offset[..N]) + V::FLOATS * NV <= data.len()`, and every
-/// offset is non-negative.
+/// `base + max(z_offset[..NZ]) + max(y_offset[..NY]) + V::FLOATS * NV <= data.len()`, and
+/// every offset is non-negative.
 #[inline(always)]
 #[allow(unsafe_code)]
 pub unsafe fn window_n<
@@ -631,7 +631,7 @@ pub(crate) fn prefetch(data: &[f32], at: usize) {
 }
 
 impl FastTaps {
-    /// Prefetches the lines of each of the `N x N` tap rows this point will load (the first
+    /// Prefetches the lines of each of the `NZ x NY` tap rows this point will load (the first
     /// and the last of the row's `2N` floats: a row of 5 or more taps straddles two lines about
     /// half the time, and leaving the second to the load itself cost ~15% of a cold view). Issued
     /// by the walk right after the point's setup, while the rest of the chunk is set up: the
