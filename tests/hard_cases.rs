@@ -447,17 +447,20 @@ fn narrowed_axes_meet_the_tolerance() {
     let views = test_views(6, 21);
     let mut narrowed = 0;
     let mut both = 0;
-    for eps in [3e-5, 1e-5, 3e-6] {
-        let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
-        let widths = plan.widths();
-        let uniform = Plan::new(
-            dims,
-            &PlanRequest {
-                narrow_axes: false,
-                ..PlanRequest::tolerance(eps)
-            },
+    // The default plan (which may narrow) and the one-width plan for the same tolerance.
+    let plans = |eps: f64| {
+        let uniform = PlanRequest {
+            narrow_axes: false,
+            ..PlanRequest::tolerance(eps)
+        };
+        (
+            Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap(),
+            Plan::new(dims, &uniform).unwrap(),
         )
-        .unwrap();
+    };
+    for eps in [3e-5, 1e-5, 3e-6] {
+        let (plan, uniform) = plans(eps);
+        let widths = plan.widths();
         assert_eq!(uniform.widths(), [uniform.kernel().width; 3]);
         assert_eq!(
             widths[0],
@@ -482,16 +485,7 @@ fn narrowed_axes_meet_the_tolerance() {
     }
     // Spectra of a narrowed and of a uniform plan with the same x kernel were divided by
     // different y/z deapodizations: they are not channels of one plan.
-    let eps = 1e-5;
-    let narrow = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
-    let uniform = Plan::new(
-        dims,
-        &PlanRequest {
-            narrow_axes: false,
-            ..PlanRequest::tolerance(eps)
-        },
-    )
-    .unwrap();
+    let (narrow, uniform) = plans(1e-5);
     assert_eq!(narrow.kernel(), uniform.kernel());
     let spectrum_of = |plan: &Plan, spec: &mut Vec<Complex32>| {
         spec.resize(plan.spectrum_len(), Complex32::new(0.0, 0.0));
