@@ -50,6 +50,16 @@ impl InputReport {
     }
 }
 
+/// A plan's taps per axis as reports print them: `8` for one width, `8,7,7` when the planner
+/// narrowed z, or y and z.
+pub fn widths_label(w: [usize; 3]) -> String {
+    if w[1] == w[0] && w[2] == w[0] {
+        w[0].to_string()
+    } else {
+        format!("{},{},{}", w[0], w[1], w[2])
+    }
+}
+
 #[derive(Serialize, Debug, Clone)]
 pub struct PlanReport {
     /// The sample format planned for (`f32`, `q31`, `q15`): its roundoff floor is in the
@@ -535,12 +545,7 @@ fn plan_lines(out: &mut String, p: &PlanReport) {
             "{}: kernel {} w={}{beta}, sigma {:.2}, grid {}{bg}",
             p.precision,
             p.kernel,
-            if p.kernel_widths.iter().all(|&w| w == p.width) {
-                p.width.to_string()
-            } else {
-                let w = p.kernel_widths;
-                format!("{},{},{}", w[0], w[1], w[2])
-            },
+            widths_label(p.kernel_widths),
             p.sigma,
             dims(p.grid)
         ),

@@ -646,7 +646,7 @@ impl Plan {
             plain[d] = self.axis_error(d);
             shifted[d] = self.shifted_axis_error(d, r * dir[d], fit_target)?;
         }
-        let along = projection_axes(Some(dir), self.dims);
+        let along = projection_axes(dir, self.dims);
         let kernel = combine_oblique(&shifted).max(combine_aligned(&shifted, along));
         let roundoff = self.floor * amplification(&shifted, &plain);
         Ok(libm::sqrt(kernel * kernel + roundoff * roundoff))
@@ -1130,7 +1130,7 @@ impl Plan {
     pub fn exponential_widths(&self, r: f64, dir: [f64; 3]) -> Result<[usize; 3], Error> {
         let fit_target = self.fit_target();
         match self.weights {
-            Weights::Kernel => Ok(self.shapes.map(|s| s.width)),
+            Weights::Kernel => Ok(self.widths()),
             Weights::LeastSquares => {
                 let w = [0, 1, 2].map(|d| self.cue_axis_width(d, r * dir[d], fit_target));
                 Ok([w[0]?, w[1]?, w[2]?])
@@ -1189,7 +1189,7 @@ impl Plan {
     ) -> f64 {
         let bins = |d: usize| profile.map(|p| &p.bins[d]);
         let weighted = |e: &[AxisError; 3]| [0, 1, 2].map(|d| e[d].weighted(bins(d)));
-        let along = projection_axes(Some(dir), self.dims);
+        let along = projection_axes(dir, self.dims);
         let combine = |e: &[AxisError; 3]| combine_oblique(e).max(combine_aligned(e, along));
         let plain = weighted(&self.plain_errors);
         let r = cue.extinction();
@@ -1331,7 +1331,7 @@ impl Plan {
             worst = worst.max(combine_oblique(&e));
             if dir.iter().filter(|c| **c != 0.0).count() == 1 {
                 // A view along an axis pins every axis's offset.
-                worst = worst.max(combine_aligned(&e, projection_axes(Some(dir), self.dims)));
+                worst = worst.max(combine_aligned(&e, projection_axes(dir, self.dims)));
             }
             amp = amp.max(amplification(&e, &plain));
         }
@@ -1632,11 +1632,9 @@ fn combine_aligned(e: &[AxisError; 3], along: [bool; 3]) -> f64 {
 
 /// The axes a view along `dir` projects along, for [`combine_aligned`]: an axis whose ray
 /// drifts less than half a voxel sideways across the volume's depth along it (so an
-/// alternating volume still projects as one), every axis when the direction is not known.
-fn projection_axes(dir: Option<[f64; 3]>, dims: [usize; 3]) -> [bool; 3] {
-    let Some(dir) = dir else {
-        return [true; 3];
-    };
+/// alternating volume still projects as one). (A plan-wide estimate, for any direction, takes
+/// every axis.)
+fn projection_axes(dir: [f64; 3], dims: [usize; 3]) -> [bool; 3] {
     [0, 1, 2].map(|d| {
         let c = libm::fabs(dir[d]);
         let side = libm::sqrt((1.0 - c * c).max(0.0));
@@ -1864,25 +1862,29 @@ fn alternating_error(
         let want = target(x);
         (acc / deapod.transform(xi) - want, want)
     };
+    // The runs: the whole axis when n is odd; samples 0..n-1 and 1..n when it is even. Each
+    // sample's error is computed once and added to every run that holds it, signed from the
+    // run's first sample.
     let runs = if n % 2 == 1 {
-        [(0, n), (0, n)]
+        [(0, n), (0, 0)]
     } else {
         [(0, n - 1), (1, n)]
     };
-    let mut worst = 0.0f64;
-    for (lo, hi) in runs {
-        let (mut err, mut sig) = (Complex64::new(0.0, 0.0), 0.0);
-        for i in lo..hi {
-            let (e, want) = at(i);
-            let s = if (i - lo) % 2 == 0 { 1.0 } else { -1.0 };
-            err += e * s;
-            sig += want * s;
-        }
-        if libm::fabs(sig) > 0.0 {
-            worst = worst.max(err.norm() / libm::fabs(sig));
+    let mut sums = [(Complex64::new(0.0, 0.0), 0.0f64); 2];
+    for i in 0..n {
+        let (e, want) = at(i);
+        for ((lo, hi), (err, sig)) in runs.iter().zip(sums.iter_mut()) {
+            if (*lo..*hi).contains(&i) {
+                let s = if (i - lo) % 2 == 0 { 1.0 } else { -1.0 };
+                *err += e * s;
+                *sig += want * s;
+            }
         }
     }
-    worst
+    sums.iter()
+        .filter(|(_, sig)| libm::fabs(*sig) > 0.0)
+        .map(|(err, sig)| err.norm() / libm::fabs(*sig))
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]

@@ -930,10 +930,11 @@ impl Setup {
         k: [f64; 3],
     ) -> Option<FastStart> {
         let widths = [N, NY, NZ];
-        if widths.iter().any(|&w| w > 8) || 2 * N > V::FLOATS || widths != self.widths {
-            return None;
-        }
-        if !self.fits_i32 {
+        if widths.iter().any(|&w| w > 8)
+            || 2 * N > V::FLOATS
+            || widths != self.widths
+            || !self.fits_i32
+        {
             return None;
         }
         let (k, flip, sign) = fold_x(k, self.negative[0]);

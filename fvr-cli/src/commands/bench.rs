@@ -27,7 +27,7 @@ use crate::cli::{
 use crate::failure::{buffer, Failure};
 use crate::look::{self, Look};
 use crate::pipeline::{self, Engine, Prepared, Source};
-use crate::report::{num, Report};
+use crate::report::{num, widths_label, Report};
 use fvr_core::fixed::{CQ31, Q15, Q31};
 use fvr_core::kernel::fixed::{FixedAxis, FixedWeight, WideAcc, CW15, CW31, W15, W31};
 use fvr_core::phantom::closed_form_image;
@@ -515,15 +515,6 @@ impl BenchResult {
 
 /// The tolerance a swept width is planned with (`--sweep-width`): the tightest table fit.
 const SWEPT_WIDTH_TOLERANCE: f64 = 1e-6;
-
-/// `8` for a plan of one width, `8,8,7` for one with narrowed axes.
-fn widths_label(w: [usize; 3]) -> String {
-    if w[1] == w[0] && w[2] == w[0] {
-        w[0].to_string()
-    } else {
-        format!("{},{},{}", w[0], w[1], w[2])
-    }
-}
 
 /// Frames per batch of the batch timing (the peers' batch mode renders 64 views per call).
 pub const BATCH_FRAMES: usize = 64;
