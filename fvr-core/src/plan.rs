@@ -1778,7 +1778,6 @@ pub(crate) fn axis_error_of(
     } else {
         WORST_POSITIONS
     };
-    let tau = 2.0 * core::f64::consts::PI;
     for slot in 0..bins + spread {
         let i = if slot < bins {
             crate::spectrum::bin_centre(slot, n)
@@ -1791,20 +1790,9 @@ pub(crate) fn axis_error_of(
         let xi = x / m as f64;
         let corr = deapod.transform(xi);
         let want = target(x);
-        // exp(2 pi i s_t xi) = exp(2 pi i (w/2 - t) xi) exp(-2 pi i u xi).
-        let mut tap = [Complex64::new(0.0, 0.0); MAX_WIDTH];
-        for (t, v) in tap.iter_mut().enumerate().take(w) {
-            let (sn, cs) = libm::sincos(tau * (w as f64 * 0.5 - t as f64) * xi);
-            *v = Complex64::new(cs, sn);
-        }
-        let error_at = |iu: usize, u: f64| {
-            let (sn, cs) = libm::sincos(-tau * u * xi);
-            let mut acc = Complex64::new(0.0, 0.0);
-            for t in 0..w {
-                acc += tap[t] * psi_u[iu][t];
-            }
-            acc * Complex64::new(cs, sn) / corr - want
-        };
+        let phases = identity_phases(w, xi);
+        let error_at =
+            |iu: usize, u: f64| identity_value(&phases, &psi_u[iu], w, u, xi, corr) - want;
         let mut sum = Complex64::new(0.0, 0.0);
         let mut sum_sq = 0.0;
         for iu in 0..U_SAMPLES {
@@ -1832,6 +1820,38 @@ pub(crate) fn axis_error_of(
     out
 }
 
+/// The tap phases of the gridding identity at `xi = x / M`: `exp(2 pi i (w/2 - t) xi)` for
+/// the taps `t < w` (shared by every offset, `exp(2 pi i s_t xi)` with `s_t = w/2 - t - u`
+/// being this times `exp(-2 pi i u xi)`).
+fn identity_phases(w: usize, xi: f64) -> [Complex64; MAX_WIDTH] {
+    let tau = 2.0 * core::f64::consts::PI;
+    let mut phases = [Complex64::new(0.0, 0.0); MAX_WIDTH];
+    for (t, v) in phases.iter_mut().enumerate().take(w) {
+        let (sn, cs) = libm::sincos(tau * (w as f64 * 0.5 - t as f64) * xi);
+        *v = Complex64::new(cs, sn);
+    }
+    phases
+}
+
+/// The left side of the gridding identity at `xi` for offset `u` and weights `psi`, from its
+/// tap phases ([`identity_phases`]) and the deapodization's transform there, `corr`:
+/// `exp(-2 pi i u xi) sum_t phases_t psi_t / corr`, what the target `T(x)` is compared with.
+fn identity_value(
+    phases: &[Complex64; MAX_WIDTH],
+    psi: &[Complex64; MAX_WIDTH],
+    w: usize,
+    u: f64,
+    xi: f64,
+    corr: f64,
+) -> Complex64 {
+    let (sn, cs) = libm::sincos(-2.0 * core::f64::consts::PI * u * xi);
+    let mut acc = Complex64::new(0.0, 0.0);
+    for t in 0..w {
+        acc += phases[t] * psi[t];
+    }
+    acc * Complex64::new(cs, sn) / corr
+}
+
 /// The relative error of the projection along an axis (frequency 0 on it: offset `u`, weights
 /// `psi`) of a volume alternating in sign along it, all its energy at the axis's Nyquist: the
 /// per-position errors are summed with alternating signs, so an error that oscillates between
@@ -1850,17 +1870,12 @@ fn alternating_error(
     target: &impl Fn(f64) -> f64,
 ) -> f64 {
     let half = (n as f64 - 1.0) * 0.5;
-    let tau = 2.0 * core::f64::consts::PI;
     let at = |i: usize| {
         let x = i as f64 - half;
         let xi = x / m as f64;
-        let mut acc = Complex64::new(0.0, 0.0);
-        for (t, p) in psi.iter().enumerate().take(w) {
-            let (sn, cs) = libm::sincos(tau * ((w as f64 * 0.5 - t as f64) - u) * xi);
-            acc += Complex64::new(cs, sn) * *p;
-        }
+        let value = identity_value(&identity_phases(w, xi), psi, w, u, xi, deapod.transform(xi));
         let want = target(x);
-        (acc / deapod.transform(xi) - want, want)
+        (value - want, want)
     };
     // The runs: the whole axis when n is odd; samples 0..n-1 and 1..n when it is even. Each
     // sample's error is computed once and added to every run that holds it, signed from the
