@@ -10,7 +10,6 @@
 use fvr_core::phantom::{demo_blobs, sample};
 use fvr_core::{Background, Camera, ImageSize, Plan, PlanRequest, View};
 use std::time::Instant;
-use wide::f32x16;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -155,21 +154,12 @@ fn main() {
                 let su = a as f64 / lu as f64;
                 let kf = [0, 1, 2].map(|d| su * cam.right[d] + sv * cam.up[d]);
                 total += 1;
-                let entries = match setup.widths() {
-                    [5, 5, 5] => setup.fast_entries::<f32x16, 5, 5, 5>(data, kf, &mut pair),
-                    [5, 5, 4] => setup.fast_entries::<f32x16, 5, 5, 4>(data, kf, &mut pair),
-                    [5, 4, 4] => setup.fast_entries::<f32x16, 5, 4, 4>(data, kf, &mut pair),
-                    [6, 6, 6] => setup.fast_entries::<f32x16, 6, 6, 6>(data, kf, &mut pair),
-                    [6, 6, 5] => setup.fast_entries::<f32x16, 6, 6, 5>(data, kf, &mut pair),
-                    [6, 5, 5] => setup.fast_entries::<f32x16, 6, 5, 5>(data, kf, &mut pair),
-                    [7, 7, 7] => setup.fast_entries::<f32x16, 7, 7, 7>(data, kf, &mut pair),
-                    [7, 7, 6] => setup.fast_entries::<f32x16, 7, 7, 6>(data, kf, &mut pair),
-                    [7, 6, 6] => setup.fast_entries::<f32x16, 7, 6, 6>(data, kf, &mut pair),
-                    [8, 8, 8] => setup.fast_entries::<f32x16, 8, 8, 8>(data, kf, &mut pair),
-                    [8, 8, 7] => setup.fast_entries::<f32x16, 8, 8, 7>(data, kf, &mut pair),
-                    [8, 7, 7] => setup.fast_entries::<f32x16, 8, 7, 7>(data, kf, &mut pair),
-                    _ => 0,
-                };
+                macro_rules! entries {
+                    ($v:ty, $n:tt, $ny:tt, $nz:tt, $nv:tt) => {
+                        setup.fast_entries::<$v, $n, $ny, $nz>(data, kf, &mut pair)
+                    };
+                }
+                let entries = fvr_simd::plain_fast_path!(setup.widths(), entries, 0);
                 if entries == 0 {
                     general += 1;
                 }

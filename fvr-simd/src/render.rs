@@ -985,34 +985,18 @@ impl ViewCtx<'_, '_> {
                 // Widths up to 8 get a fast path compiled for their widths (the planner's z
                 // axis, or y and z, may be a tap narrower than x); wider kernels (and every
                 // point the fast path declines) take the general one.
-                let f = match self.setup.widths() {
-                    [1, 1, 1] => fill_block::<f32x8, 1, 1, 1, 1>,
-                    [2, 2, 2] => fill_block::<f32x8, 2, 2, 2, 1>,
-                    [3, 3, 3] => fill_block::<f32x8, 3, 3, 3, 1>,
-                    [4, 4, 4] => fill_block::<f32x8, 4, 4, 4, 1>,
-                    [4, 4, 3] => fill_block::<f32x8, 4, 4, 3, 1>,
-                    [4, 3, 3] => fill_block::<f32x8, 4, 3, 3, 1>,
-                    [5, 5, 5] => fill_block::<f32x16, 5, 5, 5, 2>,
-                    [5, 5, 4] => fill_block::<f32x16, 5, 5, 4, 2>,
-                    [5, 4, 4] => fill_block::<f32x16, 5, 4, 4, 2>,
-                    [6, 6, 6] => fill_block::<f32x16, 6, 6, 6, 2>,
-                    [6, 6, 5] => fill_block::<f32x16, 6, 6, 5, 2>,
-                    [6, 5, 5] => fill_block::<f32x16, 6, 5, 5, 2>,
-                    [7, 7, 7] => fill_block::<f32x16, 7, 7, 7, 2>,
-                    [7, 7, 6] => fill_block::<f32x16, 7, 7, 6, 2>,
-                    [7, 6, 6] => fill_block::<f32x16, 7, 6, 6, 2>,
-                    [8, 8, 8] => fill_block::<f32x16, 8, 8, 8, 2>,
-                    [8, 8, 7] => fill_block::<f32x16, 8, 8, 7, 2>,
-                    [8, 7, 7] => fill_block::<f32x16, 8, 7, 7, 2>,
-                    _ => {
-                        // Real kernels of 9..16 taps, and narrowed widths without a fast path
-                        // of their own: the table fast path with the plan's real per-axis
-                        // tables.
-                        let tables = self.spectra[0].plan().axis_tables();
-                        let setup = TableSetup::new(&self.spectra[0], tables);
-                        return tables_dispatch(&setup, self.datas, self.camera, o);
-                    }
-                };
+                macro_rules! fast {
+                    ($v:ty, $n:tt, $ny:tt, $nz:tt, $nv:tt) => {
+                        fill_block::<$v, $n, $ny, $nz, $nv>
+                    };
+                }
+                let f = crate::plain_fast_path!(self.setup.widths(), fast, {
+                    // Real kernels of 9..16 taps, and narrowed widths without a fast path of
+                    // their own: the table fast path with the plan's real per-axis tables.
+                    let tables = self.spectra[0].plan().axis_tables();
+                    let setup = TableSetup::new(&self.spectra[0], tables);
+                    return tables_dispatch(&setup, self.datas, self.camera, o);
+                });
                 f(self.setup, self.datas, self.camera, o)
             }
             Kernels::Tables(axes) => {

@@ -5,7 +5,8 @@
 //! lane code that computes the same values.
 
 use num_complex::Complex32;
-use wide::{f32x16, f32x8};
+/// The vector types the slice is written for (re-exported for [`crate::plain_fast_path`]).
+pub use wide::{f32x16, f32x8};
 
 /// Zero.
 pub const ZERO: f32x8 = f32x8::ZERO;

@@ -1309,6 +1309,39 @@ pub(crate) fn point_frequency(camera: &fvr_core::Camera, su: f64, sv: f64) -> [f
 /// point adds recovered part of it at w8 and lost at w5, so the rule is by width.
 const PREFETCH_MAX_WIDTH: usize = 7;
 
+/// The width triples the plain fast path ([`fill_block`]) is compiled for, each with its row
+/// layout: expands to `$call!(V, N, NY, NZ, NV)` for the triple `$widths` (`[wx, wy, wz]`;
+/// the planner may take a tap off z, or off y and z), or to `$other` for any other triple
+/// (widths above 8 take the table path). The renderer, the fast path's test and the `views`
+/// example dispatch through this one list.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! plain_fast_path {
+    ($widths:expr, $call:ident, $other:expr) => {
+        match $widths {
+            [1, 1, 1] => $call!($crate::simd::f32x8, 1, 1, 1, 1),
+            [2, 2, 2] => $call!($crate::simd::f32x8, 2, 2, 2, 1),
+            [3, 3, 3] => $call!($crate::simd::f32x8, 3, 3, 3, 1),
+            [4, 4, 4] => $call!($crate::simd::f32x8, 4, 4, 4, 1),
+            [4, 4, 3] => $call!($crate::simd::f32x8, 4, 4, 3, 1),
+            [4, 3, 3] => $call!($crate::simd::f32x8, 4, 3, 3, 1),
+            [5, 5, 5] => $call!($crate::simd::f32x16, 5, 5, 5, 2),
+            [5, 5, 4] => $call!($crate::simd::f32x16, 5, 5, 4, 2),
+            [5, 4, 4] => $call!($crate::simd::f32x16, 5, 4, 4, 2),
+            [6, 6, 6] => $call!($crate::simd::f32x16, 6, 6, 6, 2),
+            [6, 6, 5] => $call!($crate::simd::f32x16, 6, 6, 5, 2),
+            [6, 5, 5] => $call!($crate::simd::f32x16, 6, 5, 5, 2),
+            [7, 7, 7] => $call!($crate::simd::f32x16, 7, 7, 7, 2),
+            [7, 7, 6] => $call!($crate::simd::f32x16, 7, 7, 6, 2),
+            [7, 6, 6] => $call!($crate::simd::f32x16, 7, 6, 6, 2),
+            [8, 8, 8] => $call!($crate::simd::f32x16, 8, 8, 8, 2),
+            [8, 8, 7] => $call!($crate::simd::f32x16, 8, 8, 7, 2),
+            [8, 7, 7] => $call!($crate::simd::f32x16, 8, 7, 7, 2),
+            _ => $other,
+        }
+    };
+}
+
 /// Points per chunk of a row: all setups of a chunk first, then all its loads.
 pub(crate) const CHUNK: usize = 32;
 
@@ -1614,7 +1647,6 @@ mod tests {
             }
             assert!(hits > 100, "w {N}: only {hits} mirrored points");
         }
-        use wide::f32x16;
         let mut widths = Vec::new();
         for dims in [[16, 12, 14], [15, 13, 11]] {
             for eps in [
@@ -1623,26 +1655,12 @@ mod tests {
                 let plan = Plan::new(dims, &PlanRequest::tolerance(eps)).unwrap();
                 let w = plan.widths();
                 widths.push(w);
-                match w {
-                    [2, 2, 2] => check::<f32x8, 2, 2, 2>(&plan, dims),
-                    [3, 3, 3] => check::<f32x8, 3, 3, 3>(&plan, dims),
-                    [4, 4, 4] => check::<f32x8, 4, 4, 4>(&plan, dims),
-                    [4, 4, 3] => check::<f32x8, 4, 4, 3>(&plan, dims),
-                    [4, 3, 3] => check::<f32x8, 4, 3, 3>(&plan, dims),
-                    [5, 5, 5] => check::<f32x16, 5, 5, 5>(&plan, dims),
-                    [5, 5, 4] => check::<f32x16, 5, 5, 4>(&plan, dims),
-                    [5, 4, 4] => check::<f32x16, 5, 4, 4>(&plan, dims),
-                    [6, 6, 6] => check::<f32x16, 6, 6, 6>(&plan, dims),
-                    [6, 6, 5] => check::<f32x16, 6, 6, 5>(&plan, dims),
-                    [6, 5, 5] => check::<f32x16, 6, 5, 5>(&plan, dims),
-                    [7, 7, 7] => check::<f32x16, 7, 7, 7>(&plan, dims),
-                    [7, 7, 6] => check::<f32x16, 7, 7, 6>(&plan, dims),
-                    [7, 6, 6] => check::<f32x16, 7, 6, 6>(&plan, dims),
-                    [8, 8, 8] => check::<f32x16, 8, 8, 8>(&plan, dims),
-                    [8, 8, 7] => check::<f32x16, 8, 8, 7>(&plan, dims),
-                    [8, 7, 7] => check::<f32x16, 8, 7, 7>(&plan, dims),
-                    _ => {}
+                macro_rules! checked {
+                    ($v:ty, $n:tt, $ny:tt, $nz:tt, $nv:tt) => {
+                        check::<$v, $n, $ny, $nz>(&plan, dims)
+                    };
                 }
+                crate::plain_fast_path!(w, checked, {});
             }
         }
         for w in 3..=8 {
