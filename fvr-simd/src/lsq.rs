@@ -31,33 +31,35 @@ use wide::{f32x8, f64x4};
 /// (fvr-core's `MAX_POSITIONS`).
 const MAX_POSITIONS: usize = 256;
 
-/// A kernel of width `w` as `w` polynomials in `v = 2u - 1` with complex f32 coefficients
-/// (the layout and evaluation of fvr-core's `ComplexTable`).
+/// fvr-core's [`ComplexTable`] (per-tap polynomials in `v = 2u - 1` with complex f32
+/// coefficients, which serve the error model's f64 values) with its coefficients split for
+/// the vector Horner of [`AxisKernel::weights`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CueTable {
-    width: usize,
-    degree: usize,
-    coeffs: [[Complex32; MAX_WIDTH]; MAX_DEGREE + 1],
-    /// The same coefficients split for the vector Horner: `split[p][h] = (re, im)` of taps
-    /// `8h .. 8h + 8`.
+    table: ComplexTable,
+    /// `split[p][h] = (re, im)` of the coefficients of `v^p` of taps `8h .. 8h + 8`.
     split: [[(f32x8, f32x8); 2]; MAX_DEGREE + 1],
 }
 
 impl CueTable {
     /// fvr-core's table with the same coefficients.
     pub fn to_complex(&self) -> ComplexTable {
-        ComplexTable::from_coefficients(self.width, self.degree, self.coeffs)
+        self.table
     }
 
     /// The table with `t`'s coefficients.
     pub fn from_complex(t: &ComplexTable) -> CueTable {
-        let mut coeffs = [[Complex32::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
-        for (p, row) in coeffs.iter_mut().enumerate().take(t.degree() + 1) {
-            for (i, c) in row.iter_mut().enumerate().take(t.width()) {
-                *c = t.coefficient(p, i);
+        let mut split = [[(f32x8::ZERO, f32x8::ZERO); 2]; MAX_DEGREE + 1];
+        for (p, halves) in split.iter_mut().enumerate().take(t.degree() + 1) {
+            for (h, v) in halves.iter_mut().enumerate() {
+                let c = |i: usize| t.coefficient(p, 8 * h + i);
+                *v = (
+                    f32x8::new(core::array::from_fn(|i| c(i).re)),
+                    f32x8::new(core::array::from_fn(|i| c(i).im)),
+                );
             }
         }
-        CueTable::from_coeffs(t.width(), t.degree(), coeffs)
+        CueTable { table: *t, split }
     }
 
     fn from_coeffs(
@@ -65,53 +67,26 @@ impl CueTable {
         degree: usize,
         coeffs: [[Complex32; MAX_WIDTH]; MAX_DEGREE + 1],
     ) -> CueTable {
-        let mut split = [[(f32x8::ZERO, f32x8::ZERO); 2]; MAX_DEGREE + 1];
-        for (p, row) in coeffs.iter().enumerate() {
-            for h in 0..2 {
-                let c = &row[8 * h..8 * h + 8];
-                split[p][h] = (
-                    f32x8::new(core::array::from_fn(|t| c[t].re)),
-                    f32x8::new(core::array::from_fn(|t| c[t].im)),
-                );
-            }
-        }
-        CueTable {
-            width,
-            degree,
-            coeffs,
-            split,
-        }
+        CueTable::from_complex(&ComplexTable::from_coefficients(width, degree, coeffs))
     }
 
     /// Polynomial degree per tap.
     pub fn degree(&self) -> usize {
-        self.degree
+        self.table.degree()
     }
 
     /// The weight of tap `t` at offset `u`, in f64 from the stored coefficients.
     pub fn value(&self, t: usize, u: f64) -> Complex64 {
-        if t >= self.width {
-            return Complex64::new(0.0, 0.0);
-        }
-        let v = 2.0 * u - 1.0;
-        let c = |p: usize| {
-            let z = self.coeffs[p][t];
-            Complex64::new(z.re as f64, z.im as f64)
-        };
-        let mut acc = c(self.degree);
-        for p in (0..self.degree).rev() {
-            acc = acc * v + c(p);
-        }
-        acc
+        self.table.value(t, u)
     }
 }
 
 impl TapValues for CueTable {
     fn taps(&self) -> usize {
-        self.width
+        self.table.width()
     }
     fn tap_value(&self, t: usize, u: f64) -> Complex64 {
-        self.value(t, u)
+        self.table.value(t, u)
     }
 }
 
@@ -119,7 +94,7 @@ impl AxisKernel for CueTable {
     type W = Complex32;
     type Offset = f32;
     fn width(&self) -> usize {
-        self.width
+        self.table.width()
     }
     /// Horner in `v = 2u - 1` with FMAs on `f32x8` vectors of 8 taps' real and imaginary
     /// parts (only the vectors the width needs), interleaved into `out` at the end. Taps from
@@ -127,8 +102,8 @@ impl AxisKernel for CueTable {
     #[inline(always)]
     fn weights(&self, u: f32, out: &mut [Complex32; MAX_WIDTH]) {
         let v = f32x8::splat(2.0 * u - 1.0);
-        let halves = self.width.div_ceil(8).min(2);
-        let d = self.degree;
+        let halves = self.table.width().div_ceil(8).min(2);
+        let d = self.table.degree();
         let f: &mut [f32; 2 * MAX_WIDTH] = bytemuck::cast_mut(out);
         for h in 0..halves {
             let (mut re, mut im) = self.split[d][h];
