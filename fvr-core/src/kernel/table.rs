@@ -21,8 +21,7 @@ const QUAD_NODES: usize = 16;
 pub struct KernelTable {
     width: usize,
     degree: usize,
-    /// `coeffs[p][t]`: coefficient of `v^p` for tap `t`.
-    coeffs: [[f32; MAX_WIDTH]; MAX_DEGREE + 1],
+    coeffs: TapRows<f32>,
 }
 
 impl KernelTable {
@@ -45,19 +44,13 @@ impl KernelTable {
         degree: usize,
         value: impl Fn(usize, usize) -> f64,
     ) -> KernelTable {
-        let width = width.min(MAX_WIDTH);
-        let degree = degree.min(MAX_DEGREE);
-        let mut coeffs = [[0.0f32; MAX_WIDTH]; MAX_DEGREE + 1];
-        for t in 0..width {
-            let mono = chebyshev_from_nodes(degree, |j| value(t, j));
-            for p in 0..=degree {
-                coeffs[p][t] = mono[p] as f32;
-            }
-        }
+        let (width, degree) = (width.min(MAX_WIDTH), degree.min(MAX_DEGREE));
         KernelTable {
             width,
             degree,
-            coeffs,
+            coeffs: tap_rows(width, degree, |t| {
+                chebyshev_from_nodes(degree, |j| value(t, j))
+            }),
         }
     }
 
@@ -67,19 +60,11 @@ impl KernelTable {
         degree: usize,
         f: impl Fn(usize, f64) -> f64,
     ) -> KernelTable {
-        let width = width.min(MAX_WIDTH);
-        let degree = degree.min(MAX_DEGREE);
-        let mut coeffs = [[0.0f32; MAX_WIDTH]; MAX_DEGREE + 1];
-        for t in 0..width {
-            let mono = chebyshev_fit(degree, |u| f(t, u));
-            for p in 0..=degree {
-                coeffs[p][t] = mono[p] as f32;
-            }
-        }
+        let (width, degree) = (width.min(MAX_WIDTH), degree.min(MAX_DEGREE));
         KernelTable {
             width,
             degree,
-            coeffs,
+            coeffs: tap_rows(width, degree, |t| chebyshev_fit(degree, |u| f(t, u))),
         }
     }
 
@@ -135,14 +120,7 @@ impl KernelTable {
     /// The weights of all taps for offset `u` in [0, 1], in f32 (the slice loop's evaluation).
     #[inline]
     pub fn weights(&self, u: f32, out: &mut [f32; MAX_WIDTH]) {
-        let v = 2.0 * u - 1.0;
-        *out = self.coeffs[self.degree];
-        for p in (0..self.degree).rev() {
-            let c = &self.coeffs[p];
-            for t in 0..MAX_WIDTH {
-                out[t] = out[t] * v + c[t];
-            }
-        }
+        horner_taps(&self.coeffs, self.degree, u, out)
     }
 
     /// The weight of tap `t` at offset `u`, in f64 from the stored f32 coefficients.
@@ -150,12 +128,7 @@ impl KernelTable {
         if t >= self.width {
             return 0.0;
         }
-        let v = 2.0 * u - 1.0;
-        let mut acc = self.coeffs[self.degree][t] as f64;
-        for p in (0..self.degree).rev() {
-            acc = acc * v + self.coeffs[p][t] as f64;
-        }
-        acc
+        horner_value(&self.coeffs, self.degree, t, u)
     }
 
     /// A quadrature for the Fourier transform of the table kernel.
@@ -216,20 +189,95 @@ pub(crate) trait FitValue:
     + core::ops::Sub<Output = Self>
     + core::ops::Mul<f64, Output = Self>
 {
+    /// The f32 coefficient a table stores for it (f32, Complex32).
+    type Stored: Copy
+        + Default
+        + core::ops::Add<Output = Self::Stored>
+        + core::ops::Mul<f32, Output = Self::Stored>;
     /// The additive identity.
     fn zero() -> Self;
+    /// Rounded to the stored f32 coefficient.
+    fn stored(self) -> Self::Stored;
+    /// A stored coefficient widened back to f64.
+    fn widen(c: Self::Stored) -> Self;
 }
 
 impl FitValue for f64 {
+    type Stored = f32;
     fn zero() -> Self {
         0.0
+    }
+    fn stored(self) -> f32 {
+        self as f32
+    }
+    fn widen(c: f32) -> f64 {
+        c as f64
     }
 }
 
 impl FitValue for num_complex::Complex64 {
+    type Stored = num_complex::Complex32;
     fn zero() -> Self {
         num_complex::Complex64::new(0.0, 0.0)
     }
+    fn stored(self) -> num_complex::Complex32 {
+        num_complex::Complex32::new(self.re as f32, self.im as f32)
+    }
+    fn widen(c: num_complex::Complex32) -> Self {
+        num_complex::Complex64::new(c.re as f64, c.im as f64)
+    }
+}
+
+/// `coeffs[p][t]`, the coefficient of `v^p` of tap `t`, for a table of per-tap polynomials.
+pub(crate) type TapRows<C> = [[C; MAX_WIDTH]; MAX_DEGREE + 1];
+
+/// The stored coefficient rows of taps `0..width`, tap `t`'s monomial coefficients in
+/// `v = 2u - 1` being `mono(t)` (zero past `degree` and past `width`).
+pub(crate) fn tap_rows<T: FitValue>(
+    width: usize,
+    degree: usize,
+    mono: impl Fn(usize) -> [T; MAX_DEGREE + 1],
+) -> TapRows<T::Stored> {
+    let mut coeffs = [[T::Stored::default(); MAX_WIDTH]; MAX_DEGREE + 1];
+    for t in 0..width.min(MAX_WIDTH) {
+        let m = mono(t);
+        for p in 0..=degree.min(MAX_DEGREE) {
+            coeffs[p][t] = m[p].stored();
+        }
+    }
+    coeffs
+}
+
+/// All taps' weights at offset `u` by Horner in `v = 2u - 1` in f32, across the taps (the loop
+/// that vectorises; the slice's evaluation of both table kinds).
+#[inline(always)]
+pub(crate) fn horner_taps<C>(coeffs: &TapRows<C>, degree: usize, u: f32, out: &mut [C; MAX_WIDTH])
+where
+    C: Copy + core::ops::Add<Output = C> + core::ops::Mul<f32, Output = C>,
+{
+    let v = 2.0 * u - 1.0;
+    *out = coeffs[degree];
+    for p in (0..degree).rev() {
+        let c = &coeffs[p];
+        for t in 0..MAX_WIDTH {
+            out[t] = out[t] * v + c[t];
+        }
+    }
+}
+
+/// Tap `t`'s weight at offset `u`, in f64 from the stored coefficients.
+pub(crate) fn horner_value<T: FitValue>(
+    coeffs: &TapRows<T::Stored>,
+    degree: usize,
+    t: usize,
+    u: f64,
+) -> T {
+    let v = 2.0 * u - 1.0;
+    let mut acc = T::widen(coeffs[degree][t]);
+    for p in (0..degree).rev() {
+        acc = acc * v + T::widen(coeffs[p][t]);
+    }
+    acc
 }
 
 /// The degree-`degree` Chebyshev interpolant of `f` on u in [0, 1] (at the Chebyshev points of

@@ -18,7 +18,8 @@
 
 use super::jet::MAX_ORDER;
 use super::table::{
-    chebyshev_fit, chebyshev_from_nodes, tap_argument, KernelTable, MAX_DEGREE, MAX_WIDTH,
+    chebyshev_fit, chebyshev_from_nodes, horner_taps, horner_value, tap_argument, tap_rows,
+    KernelTable, TapRows, MAX_DEGREE, MAX_WIDTH,
 };
 use super::{Evaluator, KernelShape};
 use crate::error::Error;
@@ -29,7 +30,7 @@ use num_complex::{Complex32, Complex64};
 pub struct ComplexTable {
     width: usize,
     degree: usize,
-    coeffs: [[Complex32; MAX_WIDTH]; MAX_DEGREE + 1],
+    coeffs: TapRows<Complex32>,
 }
 
 const ZERO: Complex32 = Complex32::new(0.0, 0.0);
@@ -102,34 +103,21 @@ impl ComplexTable {
         degree: usize,
         value: impl Fn(usize, usize) -> Complex64,
     ) -> ComplexTable {
-        let width = width.min(MAX_WIDTH);
-        let degree = degree.min(MAX_DEGREE);
-        let mut coeffs = [[ZERO; MAX_WIDTH]; MAX_DEGREE + 1];
-        for t in 0..width {
-            let mono = chebyshev_from_nodes(degree, |j| value(t, j));
-            for p in 0..=degree {
-                coeffs[p][t] = Complex32::new(mono[p].re as f32, mono[p].im as f32);
-            }
-        }
+        let (width, degree) = (width.min(MAX_WIDTH), degree.min(MAX_DEGREE));
         ComplexTable {
             width,
             degree,
-            coeffs,
+            coeffs: tap_rows(width, degree, |t| {
+                chebyshev_from_nodes(degree, |j| value(t, j))
+            }),
         }
     }
 
     fn from_fn(width: usize, degree: usize, f: &impl Fn(usize, f64) -> Complex64) -> ComplexTable {
-        let mut coeffs = [[ZERO; MAX_WIDTH]; MAX_DEGREE + 1];
-        for t in 0..width {
-            let mono = chebyshev_fit(degree, |u| f(t, u));
-            for p in 0..=degree {
-                coeffs[p][t] = Complex32::new(mono[p].re as f32, mono[p].im as f32);
-            }
-        }
         ComplexTable {
             width,
             degree,
-            coeffs,
+            coeffs: tap_rows(width, degree, |t| chebyshev_fit(degree, |u| f(t, u))),
         }
     }
 
@@ -248,14 +236,7 @@ impl ComplexTable {
     /// The weights of all taps for offset `u` in [0, 1].
     #[inline]
     pub fn weights(&self, u: f32, out: &mut [Complex32; MAX_WIDTH]) {
-        let v = 2.0 * u - 1.0;
-        *out = self.coeffs[self.degree];
-        for p in (0..self.degree).rev() {
-            let c = &self.coeffs[p];
-            for t in 0..MAX_WIDTH {
-                out[t] = out[t] * v + c[t];
-            }
-        }
+        horner_taps(&self.coeffs, self.degree, u, out)
     }
 
     /// The weight of tap `t` at offset `u`, in f64 from the stored coefficients.
@@ -263,16 +244,7 @@ impl ComplexTable {
         if t >= self.width {
             return Complex64::new(0.0, 0.0);
         }
-        let v = 2.0 * u - 1.0;
-        let c = |p: usize| {
-            let z = self.coeffs[p][t];
-            Complex64::new(z.re as f64, z.im as f64)
-        };
-        let mut acc = c(self.degree);
-        for p in (0..self.degree).rev() {
-            acc = acc * v + c(p);
-        }
-        acc
+        horner_value(&self.coeffs, self.degree, t, u)
     }
 }
 
