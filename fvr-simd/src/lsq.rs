@@ -5,21 +5,24 @@
 //! `degree + 1` Chebyshev nodes per degree tried) it sums, over the axis's sample positions x,
 //! `c(x) exp(-a x) exp(-2 pi i s_t x / M)` for every tap t, evaluating the deapodization `c`
 //! (a 32-term Clenshaw sum), the target and two `sincos` per position, and then solves with
-//! the Cholesky factor of the (view-independent) normal matrix. At N = 128, eps = 1e-6 that is
-//! ~1 ms per view on one core, as much as a plain view's slice.
+//! the Cholesky factor of the (view-independent) normal matrix. At N = 128, eps = 1e-6,
+//! R N = 2 that is 0.6 ms per view on one core (the `cues` example), an eighth of a plain
+//! view.
 //!
 //! Here the same least-squares problem is solved with the view-independent parts kept across
-//! views ([`LsAxis`], cached per axis and width in the renderer): the positions, `c(x)`, the
-//! tap exponentials `E_t(x) = exp(2 pi i t x / M)` and the Cholesky factor. Per view only
-//! `h(x) = c(x) exp(-a x)` is formed once; per offset one `sincos` per position gives
-//! `g(x) = h(x) exp(-2 pi i (w/2 - u) x / M)`, and the right-hand side `b_t = sum_x g(x)
-//! E_t(x)` is `w` dot products in `f64x4`. The degree search, the nodes, the Chebyshev to
-//! monomial conversion and the f32 rounding follow fvr-core step by step (same degree rule,
-//! same probes), so the table is fvr-core's up to f64 summation order (the weights agree to
-//! ~1e-15 relative; the f32 coefficients to their last bit, occasionally one ulp). The
-//! result is a [`CueTable`], an [`AxisKernel`] with fvr-core's Horner evaluation.
+//! views ([`LsAxis`], cached per axis and width in the renderer): fvr-core's [`AxisSystem`]
+//! (positions, Cholesky factor) and beside it `c(x)` and the tap exponentials
+//! `E_t(x) = exp(2 pi i t x / M)`. Per view only `h(x) = c(x) exp(-a x)` is formed once; per
+//! offset one `sincos` per position gives `g(x) = h(x) exp(-2 pi i (w/2 - u) x / M)`, and the
+//! right-hand side `b_t = sum_x g(x) E_t(x)` is `w` dot products in `f64x4`. Everything else
+//! is fvr-core's own code ([`AxisSystem::solve_normal`], [`AxisSystem::table_of`]: the degree
+//! rule, the nodes, the Chebyshev to monomial conversion, the f32 rounding), so the table is
+//! fvr-core's up to the f64 summation order of `b` (the weights agree to ~1e-15 relative; the
+//! f32 coefficients to their last bit, occasionally one ulp). The result is a [`CueTable`], an
+//! [`AxisKernel`] with a vector Horner.
 
 use fvr_core::kernel::deapod::Deapodization;
+use fvr_core::kernel::least_squares::AxisSystem;
 use fvr_core::kernel::table::{MAX_DEGREE, MAX_WIDTH};
 use fvr_core::kernel::view::{ComplexTable, TapValues};
 use fvr_core::slice::AxisKernel;
@@ -60,14 +63,6 @@ impl CueTable {
             }
         }
         CueTable { table: *t, split }
-    }
-
-    fn from_coeffs(
-        width: usize,
-        degree: usize,
-        coeffs: [[Complex32; MAX_WIDTH]; MAX_DEGREE + 1],
-    ) -> CueTable {
-        CueTable::from_complex(&ComplexTable::from_coefficients(width, degree, coeffs))
     }
 
     /// Polynomial degree per tap.
@@ -119,9 +114,11 @@ impl AxisKernel for CueTable {
     }
 }
 
-/// The view-independent part of one axis's least-squares system.
+/// The view-independent part of one axis's least-squares system: fvr-core's [`AxisSystem`]
+/// (positions, deapodization, the Cholesky factor of the normal matrix, the degree rule) and
+/// the per-position values the fast right-hand side reads.
 pub struct LsAxis {
-    width: usize,
+    system: AxisSystem,
     n: usize,
     m: f64,
     /// The deapodization the system was built for (axes of one plan may differ).
@@ -133,59 +130,20 @@ pub struct LsAxis {
     /// `E_t(x)`, real and imaginary parts, row t at `t * len`.
     e_re: Vec<f64>,
     e_im: Vec<f64>,
-    chol: [[f64; MAX_WIDTH]; MAX_WIDTH],
 }
 
 impl LsAxis {
-    /// The system for `width` taps on an axis of `n` samples padded to `m` (fvr-core's
-    /// `AxisSystem::new`, same positions, ridge and factorisation).
+    /// The system for `width` taps on an axis of `n` samples padded to `m`.
     pub fn new(width: usize, n: usize, m: usize, deapod: &Deapodization) -> Result<LsAxis, Error> {
-        if width == 0 || width > MAX_WIDTH || n == 0 || m == 0 {
-            return Err(Error::InvalidKernel);
-        }
-        let positions = n.min(MAX_POSITIONS);
-        let span = (n as f64 - 1.0) * 0.5;
+        let system = AxisSystem::new(width, n, m, deapod)?;
+        let positions = system.positions();
         let mf = m as f64;
-        let position = |i: usize| {
-            if positions == 1 {
-                0.0
-            } else {
-                -span + 2.0 * span * i as f64 / (positions - 1) as f64
-            }
-        };
         let len = positions.next_multiple_of(4);
         let mut x = vec![0.0; len];
         let mut c = vec![0.0; len];
-        let mut g = [0.0f64; MAX_WIDTH];
         for i in 0..positions {
-            x[i] = position(i);
+            x[i] = system.position(i);
             c[i] = deapod.factor(x[i] / mf);
-            let co = libm::cos(2.0 * core::f64::consts::PI * x[i] / mf);
-            let (mut prev, mut cur) = (co, 1.0);
-            for gk in g.iter_mut().take(width) {
-                *gk += c[i] * c[i] * cur;
-                let next = 2.0 * co * cur - prev;
-                prev = cur;
-                cur = next;
-            }
-        }
-        let ridge = 1e-13 * g[0];
-        let mut chol = [[0.0f64; MAX_WIDTH]; MAX_WIDTH];
-        for i in 0..width {
-            for j in 0..=i {
-                let mut v = g[i - j] + if i == j { ridge } else { 0.0 };
-                for k in 0..j {
-                    v -= chol[i][k] * chol[j][k];
-                }
-                if i == j {
-                    if v.is_nan() || v <= 0.0 {
-                        return Err(Error::InvalidKernel);
-                    }
-                    chol[i][i] = libm::sqrt(v);
-                } else {
-                    chol[i][j] = v / chol[j][j];
-                }
-            }
         }
         let mut e_re = vec![0.0; width * len];
         let mut e_im = vec![0.0; width * len];
@@ -198,7 +156,7 @@ impl LsAxis {
             }
         }
         Ok(LsAxis {
-            width,
+            system,
             n,
             m: mf,
             deapod: *deapod,
@@ -206,13 +164,12 @@ impl LsAxis {
             c,
             e_re,
             e_im,
-            chol,
         })
     }
 
     /// Taps.
     pub fn width(&self) -> usize {
-        self.width
+        self.system.width()
     }
 
     /// Samples on the axis.
@@ -226,9 +183,9 @@ impl LsAxis {
     }
 
     /// The least-squares weights at offset `u` for the per-position target values `h = c(x)
-    /// T(x)`.
+    /// T(x)`: the right-hand side `b_t = sum_x g(x) E_t(x)` in `f64x4`, then fvr-core's solve.
     fn solve(&self, h: &[f64], u: f64, out: &mut [Complex64; MAX_WIDTH]) {
-        let w = self.width;
+        let w = self.width();
         let len = self.x.len();
         let tau = 2.0 * core::f64::consts::PI;
         let mut g_re = [0.0f64; MAX_POSITIONS];
@@ -252,21 +209,7 @@ impl LsAxis {
             }
             *bt = Complex64::new(re.reduce_add(), im.reduce_add());
         }
-        let mut y = [Complex64::new(0.0, 0.0); MAX_WIDTH];
-        for i in 0..w {
-            let mut v = b[i];
-            for k in 0..i {
-                v -= y[k] * self.chol[i][k];
-            }
-            y[i] = v / self.chol[i][i];
-        }
-        for i in (0..w).rev() {
-            let mut v = y[i];
-            for k in i + 1..w {
-                v -= out[k] * self.chol[k][i];
-            }
-            out[i] = v / self.chol[i][i];
-        }
+        self.system.solve_normal(&b, out);
     }
 
     /// The table for the target `exp(-a x)` (fvr-core's `complex_table(a, degree, fit)`).
@@ -296,7 +239,8 @@ impl LsAxis {
         ))
     }
 
-    /// The table for any real target `T(x)`, degree from `start` by fvr-core's rule.
+    /// The table for any real target `T(x)`, by fvr-core's degree rule and interpolation
+    /// ([`AxisSystem::table_of`]) over this axis's fast solve.
     fn table_for(&self, target: &dyn Fn(f64) -> f64, start: usize, fit: f64) -> CueTable {
         let len = self.x.len();
         let mut h = [0.0f64; MAX_POSITIONS];
@@ -304,75 +248,11 @@ impl LsAxis {
             h[i] = self.c[i] * target(self.x[i]);
         }
         let h = &h[..len];
-        let w = self.width;
-        // The degree rule of fvr-core's `degree_for`: 7 probe offsets between the nodes.
-        const PROBES: usize = 7;
-        let mut probes = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; PROBES];
-        let mut peak = 0.0f64;
-        for (i, p) in probes.iter_mut().enumerate() {
-            self.solve(h, (i as f64 + 0.5) / PROBES as f64, p);
-            peak = p.iter().take(w).fold(peak, |m, v| m.max(v.norm()));
-        }
-        let peak = if peak > 0.0 { peak } else { 1.0 };
-        let mut degree = start.min(MAX_DEGREE);
-        loop {
-            let mono = self.monomials(h, degree);
-            let mut err = 0.0f64;
-            for (i, p) in probes.iter().enumerate() {
-                let v = 2.0 * ((i as f64 + 0.5) / PROBES as f64) - 1.0;
-                for t in 0..w {
-                    let mut acc = Complex64::new(0.0, 0.0);
-                    for q in (0..=degree).rev() {
-                        acc = acc * v + mono[t][q];
-                    }
-                    err = err.max((acc - p[t]).norm() / peak);
-                }
-            }
-            if err <= fit || degree >= MAX_DEGREE {
-                let mut coeffs = [[Complex32::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
-                for t in 0..w {
-                    for p in 0..=degree {
-                        coeffs[p][t] = Complex32::new(mono[t][p].re as f32, mono[t][p].im as f32);
-                    }
-                }
-                return CueTable::from_coeffs(w, degree, coeffs);
-            }
-            degree = (degree + 2).min(MAX_DEGREE);
-        }
-    }
-
-    /// Per tap, the monomial coefficients (in `v = 2u - 1`) of the Chebyshev interpolant of the
-    /// weights through the `degree + 1` nodes (fvr-core's `chebyshev_from_nodes`).
-    fn monomials(&self, h: &[f64], degree: usize) -> [[Complex64; MAX_DEGREE + 1]; MAX_WIDTH] {
-        let n = degree + 1;
-        let mut nodes = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
-        for (j, node) in nodes.iter_mut().enumerate().take(n) {
-            let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
-            let u = 0.5 * (libm::cos(theta) + 1.0);
-            self.solve(h, u, node);
-        }
-        let mut out = [[Complex64::new(0.0, 0.0); MAX_DEGREE + 1]; MAX_WIDTH];
-        let mut cosines = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
-        for (j, row) in cosines.iter_mut().enumerate().take(n) {
-            let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
-            for (m, c) in row.iter_mut().enumerate().take(n) {
-                *c = libm::cos(m as f64 * theta);
-            }
-        }
-        for (t, o) in out.iter_mut().enumerate().take(self.width) {
-            let mut cheb = [Complex64::new(0.0, 0.0); MAX_DEGREE + 1];
-            for j in 0..n {
-                let fv = nodes[j][t];
-                for (m, c) in cheb.iter_mut().enumerate().take(n) {
-                    *c += fv * cosines[j][m];
-                }
-            }
-            for (m, c) in cheb.iter_mut().enumerate().take(n) {
-                *c *= if m == 0 { 1.0 } else { 2.0 } / n as f64;
-            }
-            *o = to_monomial(&cheb, degree);
-        }
-        out
+        CueTable::from_complex(
+            &self
+                .system
+                .table_of(&|u, out| self.solve(h, u, out), start, fit),
+        )
     }
 }
 
@@ -396,35 +276,6 @@ pub fn cached<'c>(
         }
     };
     Ok(&cache[i])
-}
-
-/// Chebyshev coefficients `c[0..=degree]` as monomial coefficients (fvr-core's recurrence).
-fn to_monomial(c: &[Complex64; MAX_DEGREE + 1], degree: usize) -> [Complex64; MAX_DEGREE + 1] {
-    let mut out = [Complex64::new(0.0, 0.0); MAX_DEGREE + 1];
-    let mut t_prev = [0.0f64; MAX_DEGREE + 1];
-    let mut t_cur = [0.0f64; MAX_DEGREE + 1];
-    t_prev[0] = 1.0;
-    out[0] += c[0];
-    if degree == 0 {
-        return out;
-    }
-    t_cur[1] = 1.0;
-    for p in 0..=degree {
-        out[p] += c[1] * t_cur[p];
-    }
-    for m in 2..=degree {
-        let mut next = [0.0f64; MAX_DEGREE + 1];
-        for p in 0..=degree {
-            let up = if p > 0 { 2.0 * t_cur[p - 1] } else { 0.0 };
-            next[p] = up - t_prev[p];
-        }
-        for p in 0..=degree {
-            out[p] += c[m] * next[p];
-        }
-        t_prev = t_cur;
-        t_cur = next;
-    }
-    out
 }
 
 #[cfg(test)]

@@ -22,7 +22,7 @@
 //! Chebyshev interpolant over the offsets of the same degree as the kernel table represents it.
 
 use super::deapod::Deapodization;
-use super::table::{KernelTable, MAX_DEGREE, MAX_WIDTH};
+use super::table::{chebyshev_columns, chebyshev_node, KernelTable, MAX_DEGREE, MAX_WIDTH};
 use super::view::ComplexTable;
 use crate::error::Error;
 use num_complex::Complex64;
@@ -105,7 +105,19 @@ impl AxisSystem {
         Ok(sys)
     }
 
-    fn position(&self, i: usize) -> f64 {
+    /// Taps.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Sample positions the sums run over: all of the axis's up to 256, else 256 evenly
+    /// spaced.
+    pub fn positions(&self) -> usize {
+        self.positions
+    }
+
+    /// Position `i` of [`Self::positions`], centred (`-(n-1)/2 ..= (n-1)/2`).
+    pub fn position(&self, i: usize) -> f64 {
         if self.positions == 1 {
             0.0
         } else {
@@ -141,7 +153,13 @@ impl AxisSystem {
                 e *= step;
             }
         }
-        // Solve L L^T psi = b.
+        self.solve_normal(&b, out);
+    }
+
+    /// Solves `G psi = b` for the weights `psi` with the factor `G = L L^T`, whatever the
+    /// right-hand side's sums came from (fvr-simd forms them its own way).
+    pub fn solve_normal(&self, b: &[Complex64; MAX_WIDTH], out: &mut [Complex64; MAX_WIDTH]) {
+        let w = self.width;
         let mut y = [Complex64::new(0.0, 0.0); MAX_WIDTH];
         for i in 0..w {
             let mut v = b[i];
@@ -188,63 +206,70 @@ impl AxisSystem {
     /// [`AxisSystem::complex_table`].
     pub fn real_table(&self, degree: usize, fit: f64) -> KernelTable {
         let one = |_: f64| 1.0;
-        let degree = self.degree_for(&one, degree, fit);
-        let nodes = self.nodes(degree, &one);
-        KernelTable::from_nodes(self.width, degree, |t, j| nodes[j][t].re)
+        let (degree, mono) = self.fit(&|u, out| self.weights_for(u, &one, out), degree, fit);
+        KernelTable::from_monomials(self.width, degree, |t| {
+            core::array::from_fn(|p| mono[p][t].re)
+        })
     }
 
     fn table_for(&self, target: &dyn Fn(f64) -> f64, degree: usize, fit: f64) -> ComplexTable {
-        let degree = self.degree_for(target, degree, fit);
-        let nodes = self.nodes(degree, target);
-        ComplexTable::from_nodes(self.width, degree, |t, j| nodes[j][t])
+        self.table_of(&|u, out| self.weights_for(u, target, out), degree, fit)
     }
 
-    /// The lowest degree from `start` whose interpolant matches the solution at offsets between
-    /// the nodes (checked in f64, where the table's f32 rounding does not blur it).
-    fn degree_for(&self, target: &dyn Fn(f64) -> f64, start: usize, fit: f64) -> usize {
+    /// The table of the least-squares weights `solve(u, out)` of this system (any right-hand
+    /// side): Chebyshev interpolation in u at the lowest degree from `start` that reproduces
+    /// the solution between the nodes to `fit` relative to the largest weight.
+    pub fn table_of(
+        &self,
+        solve: &dyn Fn(f64, &mut [Complex64; MAX_WIDTH]),
+        start: usize,
+        fit: f64,
+    ) -> ComplexTable {
+        let (degree, mono) = self.fit(solve, start, fit);
+        ComplexTable::from_monomials(self.width, degree, |t| core::array::from_fn(|p| mono[p][t]))
+    }
+
+    /// The degree rule and the interpolant: from `start` up in steps of 2, the first degree
+    /// whose interpolant through the solutions at its nodes matches the solution at 7 probe
+    /// offsets between the nodes (checked in f64, where the table's f32 rounding does not blur
+    /// it); returns that degree and the monomial coefficients in `v = 2u - 1`, `[p][t]`.
+    fn fit(
+        &self,
+        solve: &dyn Fn(f64, &mut [Complex64; MAX_WIDTH]),
+        start: usize,
+        fit: f64,
+    ) -> (usize, [[Complex64; MAX_WIDTH]; MAX_DEGREE + 1]) {
         const PROBES: usize = 7;
         let mut probes = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; PROBES];
         let mut peak = 0.0f64;
         for (i, p) in probes.iter_mut().enumerate() {
-            self.weights_for((i as f64 + 0.5) / PROBES as f64, target, p);
+            solve((i as f64 + 0.5) / PROBES as f64, p);
             peak = p.iter().take(self.width).fold(peak, |m, v| m.max(v.norm()));
         }
         let peak = if peak > 0.0 { peak } else { 1.0 };
         let mut degree = start.min(MAX_DEGREE);
         loop {
-            let nodes = self.nodes(degree, target);
+            // The solutions at the nodes, turned into the monomial coefficients in place.
+            let mut mono = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
+            for (j, node) in mono.iter_mut().enumerate().take(degree + 1) {
+                solve(chebyshev_node(degree, j), node);
+            }
+            chebyshev_columns(self.width, degree, &mut mono);
             let mut err = 0.0f64;
             for (i, p) in probes.iter().enumerate() {
-                let u = (i as f64 + 0.5) / PROBES as f64;
+                let v = 2.0 * ((i as f64 + 0.5) / PROBES as f64) - 1.0;
                 for t in 0..self.width {
-                    let mono = super::table::chebyshev_from_nodes(degree, |j| nodes[j][t]);
-                    let v = 2.0 * u - 1.0;
                     let mut acc = Complex64::new(0.0, 0.0);
                     for q in (0..=degree).rev() {
-                        acc = acc * v + mono[q];
+                        acc = acc * v + mono[q][t];
                     }
                     err = err.max((acc - p[t]).norm() / peak);
                 }
             }
             if err <= fit || degree >= MAX_DEGREE {
-                return degree;
+                return (degree, mono);
             }
             degree = (degree + 2).min(MAX_DEGREE);
         }
-    }
-
-    fn nodes(
-        &self,
-        degree: usize,
-        target: &dyn Fn(f64) -> f64,
-    ) -> [[Complex64; MAX_WIDTH]; MAX_DEGREE + 1] {
-        let n = degree.min(MAX_DEGREE) + 1;
-        let mut out = [[Complex64::new(0.0, 0.0); MAX_WIDTH]; MAX_DEGREE + 1];
-        for (j, node) in out.iter_mut().enumerate().take(n) {
-            let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
-            let u = 0.5 * (libm::cos(theta) + 1.0);
-            self.weights_for(u, target, node);
-        }
-        out
     }
 }

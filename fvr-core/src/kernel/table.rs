@@ -37,20 +37,17 @@ impl KernelTable {
         }))
     }
 
-    /// The table whose tap `t` takes `value(t, j)` at Chebyshev node j (see
-    /// [`chebyshev_from_nodes`]).
-    pub(crate) fn from_nodes(
+    /// The table whose tap `t` has the monomial coefficients (in `v = 2u - 1`) `mono(t)`.
+    pub(crate) fn from_monomials(
         width: usize,
         degree: usize,
-        value: impl Fn(usize, usize) -> f64,
+        mono: impl Fn(usize) -> [f64; MAX_DEGREE + 1],
     ) -> KernelTable {
         let (width, degree) = (width.min(MAX_WIDTH), degree.min(MAX_DEGREE));
         KernelTable {
             width,
             degree,
-            coeffs: tap_rows(width, degree, |t| {
-                chebyshev_from_nodes(degree, |j| value(t, j))
-            }),
+            coeffs: tap_rows(width, degree, mono),
         }
     }
 
@@ -286,33 +283,56 @@ pub(crate) fn chebyshev_fit<T: FitValue>(
     degree: usize,
     f: impl Fn(f64) -> T,
 ) -> [T; MAX_DEGREE + 1] {
-    let n = degree.min(MAX_DEGREE) + 1;
-    chebyshev_from_nodes(degree, |j| {
-        let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
-        f(0.5 * (libm::cos(theta) + 1.0))
-    })
+    let mut vals = [[T::zero(); 1]; MAX_DEGREE + 1];
+    for (j, v) in vals.iter_mut().enumerate().take(degree.min(MAX_DEGREE) + 1) {
+        v[0] = f(chebyshev_node(degree, j));
+    }
+    chebyshev_columns(1, degree, &mut vals);
+    vals.map(|v| v[0])
 }
 
-/// [`chebyshev_fit`] from the values at the nodes, `u_j = (cos(pi (j + 1/2) / (degree + 1)) +
-/// 1) / 2`, `j = 0..=degree`.
-pub(crate) fn chebyshev_from_nodes<T: FitValue>(
+/// The Chebyshev node `u_j = (cos(pi (j + 1/2) / (degree + 1)) + 1) / 2` of a degree's
+/// interpolant, `j = 0..=degree`.
+pub(crate) fn chebyshev_node(degree: usize, j: usize) -> f64 {
+    let n = degree.min(MAX_DEGREE) + 1;
+    0.5 * (libm::cos(core::f64::consts::PI * (j as f64 + 0.5) / n as f64) + 1.0)
+}
+
+/// The Chebyshev interpolants of taps `0..width` through their values at the nodes
+/// ([`chebyshev_node`]), in place: on entry `vals[j][t]` is tap t's value at node j, on return
+/// `vals[p][t]` its coefficient of `v^p`, `v = 2u - 1` (zero past `degree`). Column by column,
+/// so no second array; the node cosines are computed once for all taps (what a per-view table
+/// build pays for).
+pub(crate) fn chebyshev_columns<T: FitValue, const W: usize>(
+    width: usize,
     degree: usize,
-    value: impl Fn(usize) -> T,
-) -> [T; MAX_DEGREE + 1] {
+    vals: &mut [[T; W]; MAX_DEGREE + 1],
+) {
     let degree = degree.min(MAX_DEGREE);
     let n = degree + 1;
-    let mut cheb = [T::zero(); MAX_DEGREE + 1];
-    for j in 0..n {
+    let mut cosines = [[0.0f64; MAX_DEGREE + 1]; MAX_DEGREE + 1];
+    for (j, row) in cosines.iter_mut().enumerate().take(n) {
         let theta = core::f64::consts::PI * (j as f64 + 0.5) / n as f64;
-        let fv = value(j);
-        for (m, c) in cheb.iter_mut().enumerate().take(n) {
-            *c = *c + fv * libm::cos(m as f64 * theta);
+        for (m, c) in row.iter_mut().enumerate().take(n) {
+            *c = libm::cos(m as f64 * theta);
         }
     }
-    for (m, c) in cheb.iter_mut().enumerate().take(n) {
-        *c = *c * (if m == 0 { 1.0 } else { 2.0 } / n as f64);
+    for t in 0..width.min(W) {
+        let mut cheb = [T::zero(); MAX_DEGREE + 1];
+        for (j, cos_j) in cosines.iter().enumerate().take(n) {
+            let fv = vals[j][t];
+            for (c, &cos) in cheb.iter_mut().zip(cos_j).take(n) {
+                *c = *c + fv * cos;
+            }
+        }
+        for (m, c) in cheb.iter_mut().enumerate().take(n) {
+            *c = *c * (if m == 0 { 1.0 } else { 2.0 } / n as f64);
+        }
+        let mono = chebyshev_to_monomial(&cheb, degree);
+        for (row, m) in vals.iter_mut().zip(mono) {
+            row[t] = m;
+        }
     }
-    chebyshev_to_monomial(&cheb, degree)
 }
 
 /// Converts Chebyshev coefficients `c[0..=degree]` to monomial coefficients.

@@ -18,8 +18,8 @@
 
 use super::jet::MAX_ORDER;
 use super::table::{
-    chebyshev_fit, chebyshev_from_nodes, horner_taps, horner_value, tap_argument, tap_rows,
-    KernelTable, TapRows, MAX_DEGREE, MAX_WIDTH,
+    chebyshev_fit, horner_taps, horner_value, tap_argument, tap_rows, KernelTable, TapRows,
+    MAX_DEGREE, MAX_WIDTH,
 };
 use super::{Evaluator, KernelShape};
 use crate::error::Error;
@@ -97,19 +97,17 @@ impl ComplexTable {
         best.ok_or(Error::InvalidKernel)
     }
 
-    /// The table whose tap `t` takes `value(t, j)` at Chebyshev node j.
-    pub(crate) fn from_nodes(
+    /// The table whose tap `t` has the monomial coefficients (in `v = 2u - 1`) `mono(t)`.
+    pub(crate) fn from_monomials(
         width: usize,
         degree: usize,
-        value: impl Fn(usize, usize) -> Complex64,
+        mono: impl Fn(usize) -> [Complex64; MAX_DEGREE + 1],
     ) -> ComplexTable {
         let (width, degree) = (width.min(MAX_WIDTH), degree.min(MAX_DEGREE));
         ComplexTable {
             width,
             degree,
-            coeffs: tap_rows(width, degree, |t| {
-                chebyshev_from_nodes(degree, |j| value(t, j))
-            }),
+            coeffs: tap_rows(width, degree, mono),
         }
     }
 
