@@ -88,6 +88,19 @@ impl DepthCue {
         }
     }
 
+    /// The cue a view renders with: an exponential or Taylor cue without extinction weighs
+    /// every depth by 1, which is a plain view and costs exactly what one does.
+    pub fn effective(self) -> DepthCue {
+        match self {
+            DepthCue::Exponential { extinction } | DepthCue::Taylor { extinction, .. }
+                if extinction == 0.0 =>
+            {
+                DepthCue::None
+            }
+            cue => cue,
+        }
+    }
+
     /// R for the exponential and Taylor cues, 0 otherwise.
     pub fn extinction(&self) -> f64 {
         match *self {

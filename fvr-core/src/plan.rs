@@ -1415,33 +1415,30 @@ pub const fn grid_len_for(n: usize, sigma: f64) -> usize {
     }
 }
 
-/// [`Plan::spectrum_len`] for `dims` at `sigma`, in `const` context.
-pub const fn spectrum_len_for(dims: [usize; 3], sigma: f64) -> usize {
-    let g = [
+/// [`grid_len_for`] on each axis of `dims`.
+pub const fn grid_for(dims: [usize; 3], sigma: f64) -> [usize; 3] {
+    [
         grid_len_for(dims[0], sigma),
         grid_len_for(dims[1], sigma),
         grid_len_for(dims[2], sigma),
-    ];
+    ]
+}
+
+/// [`Plan::spectrum_len`] for `dims` at `sigma`, in `const` context.
+pub const fn spectrum_len_for(dims: [usize; 3], sigma: f64) -> usize {
+    let g = grid_for(dims, sigma);
     (g[0] / 2 + 1) * g[1] * g[2]
 }
 
 /// [`spectrum_len_for`] in `precision` ([`Plan::spectrum_len_as`]), in `const` context.
 pub const fn spectrum_len_in(dims: [usize; 3], sigma: f64, precision: Precision) -> usize {
-    let g = [
-        grid_len_for(dims[0], sigma),
-        grid_len_for(dims[1], sigma),
-        grid_len_for(dims[2], sigma),
-    ];
+    let g = grid_for(dims, sigma);
     crate::spectrum::stored_len(g, precision)
 }
 
 /// [`Plan::prepare_scratch_len`] for `dims` at `sigma`, in `const` context.
 pub const fn prepare_scratch_len_for(dims: [usize; 3], sigma: f64) -> usize {
-    let g = [
-        grid_len_for(dims[0], sigma),
-        grid_len_for(dims[1], sigma),
-        grid_len_for(dims[2], sigma),
-    ];
+    let g = grid_for(dims, sigma);
     crate::prepare::scratch_len(dims, g)
 }
 
@@ -1453,11 +1450,7 @@ pub const fn workspace_len_for(dims: [usize; 3], size: ImageSize) -> usize {
 
 /// [`prepare_scratch_len_for`] in `precision` (spectrum elements), in `const` context.
 pub const fn prepare_scratch_len_in(dims: [usize; 3], sigma: f64, precision: Precision) -> usize {
-    let g = [
-        grid_len_for(dims[0], sigma),
-        grid_len_for(dims[1], sigma),
-        grid_len_for(dims[2], sigma),
-    ];
+    let g = grid_for(dims, sigma);
     crate::prepare::scratch_len_as(dims, g, precision)
 }
 

@@ -108,16 +108,7 @@ pub fn render_channels(
         lit: light.is_some(),
         band: None,
     };
-    // Without extinction the exponential and Taylor weights are 1: that is a plain view, and
-    // it costs exactly what one does.
-    let cue = match frame.cue {
-        DepthCue::Exponential { extinction } | DepthCue::Taylor { extinction, .. }
-            if extinction == 0.0 =>
-        {
-            DepthCue::None
-        }
-        cue => cue,
-    };
+    let cue = frame.cue.effective();
     // A kernel fitted to one volume: every view but an exponential one (judged by its own
     // tables below) rests on the plain weights, judged by the spectra's own profiles.
     if !matches!(cue, DepthCue::Exponential { .. }) {

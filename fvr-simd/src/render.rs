@@ -810,15 +810,7 @@ fn build_job(
     let mut estimate = view_estimate(spectra, &DepthCue::None, dir, None);
     let mut kernel_width = plan.kernel().width;
     let shading = |r: f64| light.map(|(l, unit)| Shading::new(&l, unit, dir, r));
-    // Without extinction the exponential and Taylor weights are 1: a plain view.
-    let cue = match frame.cue {
-        DepthCue::Exponential { extinction } | DepthCue::Taylor { extinction, .. }
-            if extinction == 0.0 =>
-        {
-            DepthCue::None
-        }
-        cue => cue,
-    };
+    let cue = frame.cue.effective();
     // As fvr-core: under a kernel fitted to one volume, every view but an exponential one
     // rests on the plain weights, judged by the spectra's own profiles.
     if !matches!(cue, DepthCue::Exponential { .. }) {
