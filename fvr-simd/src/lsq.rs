@@ -143,7 +143,7 @@ impl LsAxis {
         let mut c = vec![0.0; len];
         for i in 0..positions {
             x[i] = system.position(i);
-            c[i] = deapod.factor(x[i] / mf);
+            c[i] = system.deapodization_at(i);
         }
         let mut e_re = vec![0.0; width * len];
         let mut e_im = vec![0.0; width * len];

@@ -38,7 +38,9 @@ pub struct AxisSystem {
     positions: usize,
     span: f64,
     chol: [[f64; MAX_WIDTH]; MAX_WIDTH],
-    deapod: Deapodization,
+    /// `c(x)` at each position: a Clenshaw sum each, formed once here instead of in every
+    /// right-hand side (the planner solves thousands of them).
+    c: [f64; MAX_POSITIONS],
 }
 
 /// The target of jet coefficient m of the depth weight `exp(kappa x)`: `(kappa x)^m / m!`
@@ -66,13 +68,14 @@ impl AxisSystem {
             positions,
             span: (n as f64 - 1.0) * 0.5,
             chol: [[0.0; MAX_WIDTH]; MAX_WIDTH],
-            deapod: *deapod,
+            c: [0.0; MAX_POSITIONS],
         };
         // g(k) = sum_x c(x)^2 cos(2 pi k x / M), k = 0..w.
         let mut g = [0.0f64; MAX_WIDTH];
         for i in 0..positions {
             let x = sys.position(i);
-            let c = sys.deapod.factor(x / sys.m);
+            let c = deapod.factor(x / sys.m);
+            sys.c[i] = c;
             let co = libm::cos(2.0 * core::f64::consts::PI * x / sys.m);
             // Chebyshev recurrence cos((k+1)t) = 2 cos t cos kt - cos((k-1)t).
             let (mut prev, mut cur) = (co, 1.0);
@@ -116,6 +119,11 @@ impl AxisSystem {
         self.positions
     }
 
+    /// The deapodization `c(x)` at position `i` of [`Self::positions`].
+    pub fn deapodization_at(&self, i: usize) -> f64 {
+        self.c.get(i).copied().unwrap_or(0.0)
+    }
+
     /// Position `i` of [`Self::positions`], centred (`-(n-1)/2 ..= (n-1)/2`).
     pub fn position(&self, i: usize) -> f64 {
         if self.positions == 1 {
@@ -142,7 +150,7 @@ impl AxisSystem {
         let mut b = [Complex64::new(0.0, 0.0); MAX_WIDTH];
         for i in 0..self.positions {
             let x = self.position(i);
-            let h = self.deapod.factor(x / self.m) * target(x);
+            let h = self.c[i] * target(x);
             // exp(-2 pi i s_t x / M) = exp(-2 pi i (w/2 - u) x / M) exp(2 pi i t x / M)
             let (s0, c0) = libm::sincos(-tau * (w as f64 * 0.5 - u) * x / self.m);
             let (s1, c1) = libm::sincos(tau * x / self.m);
