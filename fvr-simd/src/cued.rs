@@ -45,6 +45,8 @@ pub struct TableSetup<'t, A: AxisKernel<Offset = f32>> {
     negative: [bool; 3],
     stride: [usize; 3],
     fits_i32: bool,
+    /// The largest y offset plus the largest z offset any tap can have.
+    max_yz: usize,
     /// Per axis and vector of 8 taps: all ones in the lanes of real taps (`t < width`).
     keep: [[i32x8; 2]; 3],
 }
@@ -112,6 +114,7 @@ where
             negative: [signs[0] < 0.0, signs[1] < 0.0, signs[2] < 0.0],
             stride: [2, 2 * row, 2 * row * g[1]],
             fits_i32: 2 * spectrum.data().len() + 64 < i32::MAX as usize,
+            max_yz: 2 * row * (g[1] - 1) + 2 * row * g[1] * (g[2] - 1),
             keep: [0, 1, 2].map(|d| {
                 let w = axes[d].width() as i32;
                 [0, 1].map(|h| {
@@ -126,15 +129,13 @@ where
         self.widths
     }
 
-    /// Storage offsets (floats) of taps `start..start + 16` of axis `d` (1 or 2), their
-    /// largest offset over the axis's width, and the mask of the taps (below the width) whose
-    /// period sign is -1.
+    /// Storage offsets (floats) of taps `start..start + 16` of axis `d` (1 or 2) and the mask
+    /// of the taps (below the width) whose period sign is -1.
     #[inline(always)]
-    fn offsets(&self, d: usize, start: i64) -> ([i32; MAX_WIDTH], usize, u32) {
+    fn offsets(&self, d: usize, start: i64) -> ([i32; MAX_WIDTH], u32) {
         let m = self.grid[d] as i32;
         let w = self.widths[d];
         let mut out = [0i32; MAX_WIDTH];
-        let mut max = 0i32;
         let mut neg = 0u32;
         let lanes = i32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
         let odd = i32x8::splat(if self.negative[d] { 1 } else { 0 });
@@ -145,10 +146,20 @@ where
             let keep = self.keep[d][h.min(1)];
             let sign = ((q & odd) << 31u32) & keep;
             neg |= sign.to_bitmask() << (8 * h);
-            max = max.max((off & keep).reduce_max());
             out[8 * h..8 * h + 8].copy_from_slice(&off.to_array());
         }
-        (out, max.max(0) as usize, neg)
+        (out, neg)
+    }
+
+    /// The largest of the first `w` offsets (non-negative by construction).
+    #[inline(never)]
+    fn max_offset(offsets: &[i32; MAX_WIDTH], w: usize) -> usize {
+        offsets[..w.min(MAX_WIDTH)]
+            .iter()
+            .copied()
+            .max()
+            .unwrap_or(0)
+            .max(0) as usize
     }
 
     /// The common case in one pass, or `false`: all x taps inside the stored half (no mirror,
@@ -176,10 +187,19 @@ where
         if start[0] < 0 || start[0] + self.widths[0] as i64 - 1 > self.grid[0] / 2 {
             return false;
         }
-        let (yo, ymax, yneg) = self.offsets(1, start[1]);
-        let (zo, zmax, zneg) = self.offsets(2, start[2]);
+        let (yo, yneg) = self.offsets(1, start[1]);
+        let (zo, zneg) = self.offsets(2, start[2]);
         let base = 2 * start[0] as usize;
-        if base + ymax + zmax + window_floats > data.len() {
+        // No y or z offset exceeds the last row's and the last plane's, so the window fits
+        // whatever the taps when it fits there; only windows that reach past the last x
+        // entry need their own offsets' maximum.
+        if base + self.max_yz + window_floats > data.len()
+            && base
+                + Self::max_offset(&yo, self.widths[1])
+                + Self::max_offset(&zo, self.widths[2])
+                + window_floats
+                > data.len()
+        {
             return false;
         }
         self.axes[0].weights(u[0], &mut out.wx);
