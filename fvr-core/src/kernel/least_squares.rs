@@ -214,7 +214,8 @@ impl AxisSystem {
     /// [`AxisSystem::complex_table`].
     pub fn real_table(&self, degree: usize, fit: f64) -> KernelTable {
         let one = |_: f64| 1.0;
-        let (degree, mono) = self.fit(&|u, out| self.weights_for(u, &one, out), degree, fit);
+        let (degree, mono) =
+            self.fit_weights(&|u, out| self.weights_for(u, &one, out), degree, fit);
         KernelTable::from_monomials(self.width, degree, |t| {
             core::array::from_fn(|p| mono[p][t].re)
         })
@@ -233,7 +234,7 @@ impl AxisSystem {
         start: usize,
         fit: f64,
     ) -> ComplexTable {
-        let (degree, mono) = self.fit(solve, start, fit);
+        let (degree, mono) = self.fit_weights(solve, start, fit);
         ComplexTable::from_monomials(self.width, degree, |t| core::array::from_fn(|p| mono[p][t]))
     }
 
@@ -241,7 +242,7 @@ impl AxisSystem {
     /// whose interpolant through the solutions at its nodes matches the solution at 7 probe
     /// offsets between the nodes (checked in f64, where the table's f32 rounding does not blur
     /// it); returns that degree and the monomial coefficients in `v = 2u - 1`, `[p][t]`.
-    fn fit(
+    fn fit_weights(
         &self,
         solve: &dyn Fn(f64, &mut [Complex64; MAX_WIDTH]),
         start: usize,
