@@ -72,20 +72,44 @@ pub fn sample(dims: [usize; 3], blobs: &[Blob], out: &mut [f32]) -> Result<(), E
         });
     }
     let world = |i: usize, n: usize| i as f64 - (n as f64 - 1.0) * 0.5;
-    for iz in 0..nz {
-        for iy in 0..ny {
-            for ix in 0..nx {
-                let p = [world(ix, nx), world(iy, ny), world(iz, nz)];
-                let v: f64 = blobs
-                    .iter()
-                    .map(|b| {
-                        let d2: f64 = (0..3)
-                            .map(|d| (p[d] - b.centre[d]) * (p[d] - b.centre[d]))
-                            .sum();
-                        b.amplitude * libm::exp(-d2 / (2.0 * b.sigma * b.sigma))
-                    })
-                    .sum();
-                out[(iz * ny + iy) * nx + ix] = v as f32;
+    let gauss = |p: f64, c: f64, s: f64| libm::exp(-(p - c) * (p - c) / (2.0 * s * s));
+    if blobs.is_empty() {
+        out.fill(0.0);
+    }
+    // A blob is a product of one Gaussian per axis: its x factors are formed once per run of
+    // `RUN` voxels and serve every row, its z factor once per plane, its y factor once per
+    // row (three exponentials a row instead of one a voxel). Blobs go in groups of `GROUP`
+    // (stack arrays, no allocator); a group's sum is added in f64 and stored in f32, the next
+    // group's added to it.
+    const RUN: usize = 32;
+    const GROUP: usize = 16;
+    for (g, group) in blobs.chunks(GROUP).enumerate() {
+        for x0 in (0..nx).step_by(RUN) {
+            let len = RUN.min(nx - x0);
+            let mut gx = [[0.0f64; RUN]; GROUP];
+            for (b, blob) in group.iter().enumerate() {
+                for (i, v) in gx[b].iter_mut().enumerate().take(len) {
+                    *v = blob.amplitude * gauss(world(x0 + i, nx), blob.centre[0], blob.sigma);
+                }
+            }
+            for iz in 0..nz {
+                let mut gz = [0.0f64; GROUP];
+                for (b, blob) in group.iter().enumerate() {
+                    gz[b] = gauss(world(iz, nz), blob.centre[2], blob.sigma);
+                }
+                for iy in 0..ny {
+                    let mut acc = [0.0f64; RUN];
+                    for (b, blob) in group.iter().enumerate() {
+                        let f = gz[b] * gauss(world(iy, ny), blob.centre[1], blob.sigma);
+                        for (a, x) in acc.iter_mut().zip(&gx[b]) {
+                            *a += f * x;
+                        }
+                    }
+                    let row = &mut out[(iz * ny + iy) * nx + x0..][..len];
+                    for (o, a) in row.iter_mut().zip(acc) {
+                        *o = if g == 0 { a as f32 } else { *o + a as f32 };
+                    }
+                }
             }
         }
     }
@@ -135,4 +159,57 @@ pub fn closed_form_image(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The separable sampling against the blobs' sum at each voxel, evaluated directly: an x
+    /// extent that is no multiple of the run, and more blobs than one group.
+    #[test]
+    fn sampling_matches_the_blobs_at_every_voxel() {
+        let dims = [45, 7, 9];
+        let mut blobs = [Blob {
+            amplitude: 0.0,
+            centre: [0.0; 3],
+            sigma: 1.0,
+        }; 21];
+        for (k, b) in blobs.iter_mut().enumerate() {
+            let f = k as f64;
+            *b = Blob {
+                amplitude: 0.5 + 0.1 * f,
+                centre: [
+                    (f * 3.7) % 40.0 - 20.0,
+                    (f * 1.3) % 6.0 - 3.0,
+                    (f * 2.1) % 8.0 - 4.0,
+                ],
+                sigma: 1.2 + 0.15 * f,
+            };
+        }
+        let mut out = [f32::NAN; 45 * 7 * 9];
+        sample(dims, &blobs, &mut out).unwrap();
+        let world = |i: usize, n: usize| i as f64 - (n as f64 - 1.0) * 0.5;
+        let mut worst = 0.0f64;
+        for iz in 0..9 {
+            for iy in 0..7 {
+                for ix in 0..45 {
+                    let p = [world(ix, 45), world(iy, 7), world(iz, 9)];
+                    let want: f64 = blobs
+                        .iter()
+                        .map(|b| {
+                            let d2: f64 = (0..3).map(|d| (p[d] - b.centre[d]).powi(2)).sum();
+                            b.amplitude * libm::exp(-d2 / (2.0 * b.sigma * b.sigma))
+                        })
+                        .sum();
+                    let got = out[(iz * 7 + iy) * 45 + ix] as f64;
+                    worst = worst.max((got - want).abs() / want.abs().max(1e-30));
+                }
+            }
+        }
+        assert!(worst < 1e-6, "worst relative difference {worst:e}");
+        let mut empty = [f32::NAN; 45 * 7 * 9];
+        sample(dims, &[], &mut empty).unwrap();
+        assert!(empty.iter().all(|&v| v == 0.0));
+    }
 }
