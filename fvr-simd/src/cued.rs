@@ -102,6 +102,7 @@ where
         let g = plan.grid();
         let row = spectrum.row_len();
         let signs = spectrum.period_signs();
+        let stride = [2, 2 * row, 2 * row * g[1]];
         TableSetup {
             axes,
             widths: [axes[0].width(), axes[1].width(), axes[2].width()],
@@ -112,9 +113,9 @@ where
                 g[2].trailing_zeros(),
             ],
             negative: [signs[0] < 0.0, signs[1] < 0.0, signs[2] < 0.0],
-            stride: [2, 2 * row, 2 * row * g[1]],
+            stride,
             fits_i32: 2 * spectrum.data().len() + 64 < i32::MAX as usize,
-            max_yz: 2 * row * (g[1] - 1) + 2 * row * g[1] * (g[2] - 1),
+            max_yz: stride[1] * (g[1] - 1) + stride[2] * (g[2] - 1),
             keep: [0, 1, 2].map(|d| {
                 let w = axes[d].width() as i32;
                 [0, 1].map(|h| {

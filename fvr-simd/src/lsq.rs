@@ -11,7 +11,7 @@
 //!
 //! Here the same least-squares problem is solved with the view-independent parts kept across
 //! views ([`LsAxis`], cached per axis and width in the renderer): fvr-core's [`AxisSystem`]
-//! (positions, Cholesky factor) and beside it `c(x)` and the tap exponentials
+//! (positions, `c(x)`, Cholesky factor) and beside it the tap exponentials
 //! `E_t(x) = exp(2 pi i t x / M)`. Per view only `h(x) = c(x) exp(-a x)` is formed once; per
 //! offset one `sincos` per position gives `g(x) = h(x) exp(-2 pi i (w/2 - u) x / M)`, and the
 //! right-hand side `b_t = sum_x g(x) E_t(x)` is `w` dot products in `f64x4`. Everything else
@@ -125,8 +125,6 @@ pub struct LsAxis {
     deapod: Deapodization,
     /// Positions, padded with zero-weight entries to a multiple of 4.
     x: Vec<f64>,
-    /// `c(x)` (0 in the padding).
-    c: Vec<f64>,
     /// `E_t(x)`, real and imaginary parts, row t at `t * len`.
     e_re: Vec<f64>,
     e_im: Vec<f64>,
@@ -140,10 +138,8 @@ impl LsAxis {
         let mf = m as f64;
         let len = positions.next_multiple_of(4);
         let mut x = vec![0.0; len];
-        let mut c = vec![0.0; len];
-        for i in 0..positions {
-            x[i] = system.position(i);
-            c[i] = system.deapodization_at(i);
+        for (i, xi) in x.iter_mut().enumerate().take(positions) {
+            *xi = system.position(i);
         }
         let mut e_re = vec![0.0; width * len];
         let mut e_im = vec![0.0; width * len];
@@ -161,7 +157,6 @@ impl LsAxis {
             m: mf,
             deapod: *deapod,
             x,
-            c,
             e_re,
             e_im,
         })
@@ -242,12 +237,11 @@ impl LsAxis {
     /// The table for any real target `T(x)`, by fvr-core's degree rule and interpolation
     /// ([`AxisSystem::table_of`]) over this axis's fast solve.
     fn table_for(&self, target: &dyn Fn(f64) -> f64, start: usize, fit: f64) -> CueTable {
-        let len = self.x.len();
         let mut h = [0.0f64; MAX_POSITIONS];
-        for i in 0..len {
-            h[i] = self.c[i] * target(self.x[i]);
+        for i in 0..self.system.positions() {
+            h[i] = self.system.deapodization_at(i) * target(self.x[i]);
         }
-        let h = &h[..len];
+        let h = &h[..self.x.len()];
         CueTable::from_complex(
             &self
                 .system
